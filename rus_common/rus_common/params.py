@@ -1,0 +1,157 @@
+"""Parameter schemas: one frozen dataclass per node, declared on the node and validated first.
+
+A schema field is made with :func:`param`, which records the description, unit, range and whether
+the parameter is read-only. :func:`declare` declares every field on a node with a matching
+``ParameterDescriptor``, reads the values (defaults overridden by ``--params-file`` / ``-p``),
+and builds the dataclass, whose ``__post_init__`` may add cross-field checks. Any problem is a
+:class:`ConfigError` naming the parameter, raised before the core sees a value; node mains turn it
+into a fatal log line and a non-zero exit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+
+T = TypeVar('T')
+
+# Declared by rclpy itself on every node.
+_BUILTIN_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+
+class ParameterValueError(ValueError):
+    """A parameter value violates its schema. ``name`` is the parameter's name."""
+
+    def __init__(self, name: str, message: str) -> None:
+        self.name = name
+        super().__init__(f"parameter '{name}': {message}")
+
+
+class ConfigError(RuntimeError):
+    """Start-up configuration is invalid; the message names the parameter."""
+
+
+def param(default: Any, description: str, *, unit: str = '', minimum: float | None = None,
+          maximum: float | None = None, read_only: bool = False) -> Any:
+    """A schema field. ``minimum``/``maximum`` are inclusive and checked by :func:`validate`."""
+    return dataclasses.field(default=default, metadata={
+        'description': description, 'unit': unit, 'minimum': minimum, 'maximum': maximum,
+        'read_only': read_only})
+
+
+def validate(instance: Any) -> None:
+    """Check every field against its type and range; call from ``__post_init__``."""
+    for f in dataclasses.fields(instance):
+        value = getattr(instance, f.name)
+        kind = type(f.default)
+        if kind is float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterValueError(f.name, f'expected a number, got {value!r}')
+            if not math.isfinite(value):
+                raise ParameterValueError(f.name, f'must be finite, got {value!r}')
+        elif kind is bool and not isinstance(value, bool):
+            raise ParameterValueError(f.name, f'expected true/false, got {value!r}')
+        elif kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+            raise ParameterValueError(f.name, f'expected an integer, got {value!r}')
+        elif kind is str and not isinstance(value, str):
+            raise ParameterValueError(f.name, f'expected a string, got {value!r}')
+        lo, hi = f.metadata.get('minimum'), f.metadata.get('maximum')
+        unit = f" {f.metadata['unit']}" if f.metadata.get('unit') else ''
+        if lo is not None and value < lo:
+            raise ParameterValueError(f.name, f'{value}{unit} is below the limit {lo}{unit}')
+        if hi is not None and value > hi:
+            raise ParameterValueError(f.name, f'{value}{unit} exceeds the limit {hi}{unit}')
+
+
+def _descriptor(f: dataclasses.Field) -> ParameterDescriptor:
+    kind = type(f.default)
+    types = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
+             int: ParameterType.PARAMETER_INTEGER, str: ParameterType.PARAMETER_STRING}
+    if kind not in types:
+        raise TypeError(f'schema field {f.name}: unsupported type {kind.__name__}')
+    meta = f.metadata
+    unit = f" [{meta['unit']}]" if meta.get('unit') else ''
+    desc = ParameterDescriptor(
+        name=f.name, type=types[kind], description=meta.get('description', '') + unit,
+        read_only=bool(meta.get('read_only', False)),
+        # Ints may be written where floats are expected ("rate_hz: 125"); the schema checks type.
+        dynamic_typing=kind is float)
+    lo, hi = meta.get('minimum'), meta.get('maximum')
+    bounds = [f'>= {lo}'] if lo is not None else []
+    bounds += [f'<= {hi}'] if hi is not None else []
+    desc.additional_constraints = ' and '.join(bounds) + unit
+    if lo is not None and hi is not None:
+        if kind is float:
+            desc.floating_point_range = [FloatingPointRange(from_value=float(lo),
+                                                            to_value=float(hi), step=0.0)]
+        elif kind is int:
+            desc.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return desc
+
+
+def declare(node: Any, schema: type[T]) -> T:
+    """Declare ``schema``'s fields on ``node`` and return the validated instance.
+
+    Raises :class:`ConfigError` naming the parameter on a wrong type, an out-of-range value, a
+    failed cross-field check, or an override for a parameter the schema does not have (a typo in
+    a YAML file must not silently fall back to a default).
+    """
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(schema):
+        try:
+            node.declare_parameter(f.name, f.default, _descriptor(f))
+        except Exception as exc:  # rclpy raises several exception types for bad overrides
+            raise ConfigError(f"parameter '{f.name}': {exc}") from exc
+        value = node.get_parameter(f.name).value
+        if type(f.default) is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        values[f.name] = value
+    overrides = getattr(node, '_parameter_overrides', {})
+    unknown = sorted(set(overrides) - set(values) - _BUILTIN_PARAMETERS)
+    if unknown:
+        raise ConfigError(f"parameter '{unknown[0]}': not a parameter of {node.get_name()} "
+                          f'(known: {", ".join(sorted(values))})')
+    try:
+        return schema(**values)
+    except ParameterValueError as exc:
+        raise ConfigError(str(exc)) from exc
+
+
+def on_update(node: Any, current: Callable[[], T], apply: Callable[[T], None]) -> None:
+    """Validate run-time parameter changes against the schema before they take effect.
+
+    ``current()`` returns the schema instance in force; ``apply(new)`` installs an accepted one.
+    Read-only parameters are refused by rclpy itself.
+    """
+    def callback(parameters: list) -> SetParametersResult:
+        old = current()
+        names = {f.name for f in dataclasses.fields(old)}
+        changes = {}
+        for p in parameters:
+            if p.name not in names:
+                continue
+            value = p.value
+            if isinstance(getattr(old, p.name), float) and isinstance(value, int) \
+                    and not isinstance(value, bool):
+                value = float(value)
+            changes[p.name] = value
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            new = dataclasses.replace(old, **changes)
+        except ParameterValueError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        apply(new)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(callback)
