@@ -1,0 +1,1 @@
+"""Beam-axis admittance force regulation (paper Sec. III-F)."""

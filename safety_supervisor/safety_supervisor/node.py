@@ -1,0 +1,130 @@
+"""ROS 2 node of the safety supervisor: declares parameters, converts messages, calls the core.
+
+Subscribes ``ft/wrench``, ``dimc/cmd_twist``, ``force/cmd_vz``; publishes ``safety/cmd_twist``
+(the only command the bridge executes) at ``rate_hz`` and ``safety/state`` (latched). Input
+freshness is judged on this node's clock at arrival, so clock offsets between hosts do not matter.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+
+from rus_common import qos
+from rus_common.node_main import main_for
+from rus_common.params import declare
+from rus_interfaces.msg import SafetyState
+from safety_supervisor.params import SupervisorParams
+from safety_supervisor.supervisor import Level, Output, SafetySupervisor
+
+
+class SafetySupervisorNode(Node):
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('safety_supervisor', **kwargs)
+        self.params = p = declare(self, SupervisorParams)
+        self.core = SafetySupervisor(p)
+        self.dropped = 0
+        self._last_state: tuple[int, str] | None = None
+        self._out: Output = self.core.step(self._now())
+
+        self._cmd_pub = self.create_publisher(
+            TwistStamped, 'safety/cmd_twist', qos.command(qos.SAFETY_CMD_PERIOD_S))
+        self._state_pub = self.create_publisher(SafetyState, 'safety/state', qos.latched_state())
+
+        def events(topic: str) -> SubscriptionEventCallbacks:
+            return SubscriptionEventCallbacks(
+                deadline=lambda _e: self._tick(),
+                incompatible_qos=lambda e: self.get_logger().error(
+                    f'{topic}: publisher with incompatible QoS (policy {e.last_policy_kind}); '
+                    'its messages are not received, use rus_common.qos'))
+
+        self.create_subscription(WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor(),
+                                 event_callbacks=events('ft/wrench'))
+        self.create_subscription(
+            TwistStamped, 'dimc/cmd_twist', self._on_dimc,
+            qos.command(max(p.dimc_timeout_s, qos.DIMC_CMD_PERIOD_S)),
+            event_callbacks=events('dimc/cmd_twist'))
+        self.create_subscription(
+            TwistStamped, 'force/cmd_vz', self._on_force_cmd,
+            qos.command(max(p.admittance_timeout_s, qos.FORCE_CMD_PERIOD_S)),
+            event_callbacks=events('force/cmd_vz'))
+        self.create_timer(1.0 / p.rate_hz, self._tick)
+        self.create_timer(1.0 / p.state_rate_hz, self._heartbeat)
+        self._publish_state(self._out, force=True)
+        self.get_logger().info(
+            f'supervising at {p.rate_hz:g} Hz: warn {p.warn_force_n:g} N, retreat '
+            f'{p.retreat_force_n:g} N at {p.retreat_speed_m_s * 1e3:g} mm/s')
+
+    def _now(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _frame_ok(self, frame_id: str, topic: str) -> bool:
+        if frame_id == self.params.probe_frame:
+            return True
+        self.dropped += 1
+        self.get_logger().warn(
+            f"{topic}: dropped message in frame '{frame_id}', expected "
+            f"'{self.params.probe_frame}' ({self.dropped} dropped)", throttle_duration_sec=1.0)
+        return False
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        if not self._frame_ok(msg.header.frame_id, 'ft/wrench'):
+            return
+        f = msg.wrench.force
+        out = self.core.on_wrench((f.x, f.y, f.z), self._now())
+        if out is not None:
+            self._publish(out)
+
+    def _on_dimc(self, msg: TwistStamped) -> None:
+        if self._frame_ok(msg.header.frame_id, 'dimc/cmd_twist'):
+            v, w = msg.twist.linear, msg.twist.angular
+            self.core.on_dimc((v.x, v.y, v.z, w.x, w.y, w.z), self._now())
+
+    def _on_force_cmd(self, msg: TwistStamped) -> None:
+        if self._frame_ok(msg.header.frame_id, 'force/cmd_vz'):
+            self.core.on_force_cmd(msg.twist.linear.z, self._now())
+
+    def _tick(self) -> None:
+        self._publish(self.core.step(self._now()))
+
+    def _heartbeat(self) -> None:
+        self._publish_state(self._out, force=True)
+
+    def _publish(self, out: Output) -> None:
+        msg = TwistStamped()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = self.params.probe_frame
+        v, w = msg.twist.linear, msg.twist.angular
+        v.x, v.y, v.z, w.x, w.y, w.z = out.twist
+        self._cmd_pub.publish(msg)
+        self._publish_state(out)
+
+    def _publish_state(self, out: Output, force: bool = False) -> None:
+        self._out = out
+        key = (int(out.level), out.reason)
+        if not force and key == self._last_state:
+            return
+        if key != self._last_state:
+            text = (f'{out.level.name}{": " + out.reason if out.reason else ""} '
+                    f'(|F| = {out.force_norm_n:.3f} N)')
+            if out.level is Level.OK:
+                self.get_logger().info(text)
+            else:
+                self.get_logger().warn(text)
+        self._last_state = key
+        now = self._now()
+        wrench, dimc, force_cmd = self.core.freshness(now)
+        p = self.params
+        msg = SafetyState(
+            level=int(out.level), reason=out.reason, force_norm_n=float(out.force_norm_n),
+            warn_force_n=p.warn_force_n, retreat_force_n=p.retreat_force_n,
+            wrench_fresh=wrench, dimc_fresh=dimc, admittance_fresh=force_cmd,
+            retreat_count=self.core.retreat_count, dropped_messages=self.dropped)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = p.probe_frame
+        self._state_pub.publish(msg)
+
+
+main = main_for('safety_supervisor', SafetySupervisorNode)
