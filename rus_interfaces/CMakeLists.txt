@@ -6,7 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 
-# Workaround for ROS 2 from PyPI wheels only (RUS_PYPI_WHEELS=ON, set by scripts/setup.sh):
+# Workaround for ROS 2 from PyPI wheels only (RUS_PYPI_WHEELS=ON, set by scripts/setup):
 # the wheels' exported rosidl_generator_py targets carry the include paths of the machine that
 # built them. Point them at this machine's Python and NumPy headers. A normal colcon build on a
 # real Jazzy install never sets the option, so it is unaffected.

@@ -1,7 +1,7 @@
 """Parameter schema of the admittance node.
 
 Default damping: the paper's regulator has a 12 s time constant on the force bench, whose contact
-stiffness was measured at 0.374 N/mm (Fig. 7d). With v_z = (F* - |F|)/B_z and |F| = k z, the
+stiffness was measured at 0.374 N/mm (Fig. 5d). With v_z = (F* - |F|)/B_z and |F| = k z, the
 force error decays as exp(-t k / B_z), so tau = B_z / k and B_z = 12 s * 374 N/m = 4488 N s/m.
 """
 

@@ -9,7 +9,10 @@ uint8 FAULT = 3     # no motion: waiting for inputs, or retreat travel limit rea
 
 std_msgs/Header header       # stamp: supervisor clock at evaluation; frame_id: probe frame
 uint8 level
-string reason                # machine-readable cause, e.g. "force>=retreat", "dimc_stale"
+string reason                # '' when OK, else one of: waiting_for_wrench, force_warn,
+                             # force_retreat, wrench_stale, wrench_nonfinite, dimc_stale,
+                             # dimc_nonfinite, dimc_out_of_range, force_cmd_stale,
+                             # force_cmd_nonfinite, force_cmd_out_of_range, retreat_travel_limit
 float64 force_norm_n         # last valid |F| [N] in the probe frame; NaN when no valid wrench yet
 float64 warn_force_n         # effective thresholds [N], read-only parameters
 float64 retreat_force_n

@@ -33,15 +33,17 @@ class SafetySupervisorNode(Node):
             TwistStamped, 'safety/cmd_twist', qos.command(qos.SAFETY_CMD_PERIOD_S))
         self._state_pub = self.create_publisher(SafetyState, 'safety/state', qos.latched_state())
 
-        def events(topic: str) -> SubscriptionEventCallbacks:
+        def events(topic: str, deadline: bool = True) -> SubscriptionEventCallbacks:
+            # A missed command deadline is evaluated at once rather than at the next tick.
             return SubscriptionEventCallbacks(
-                deadline=lambda _e: self._tick(),
+                deadline=(lambda _e: self._tick()) if deadline else None,
                 incompatible_qos=lambda e: self.get_logger().error(
                     f'{topic}: publisher with incompatible QoS (policy {e.last_policy_kind}); '
                     'its messages are not received, use rus_common.qos'))
 
+        # The wrench is best effort without a deadline: its staleness is the core's timestamp rule.
         self.create_subscription(WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor(),
-                                 event_callbacks=events('ft/wrench'))
+                                 event_callbacks=events('ft/wrench', deadline=False))
         self.create_subscription(
             TwistStamped, 'dimc/cmd_twist', self._on_dimc,
             qos.command(max(p.dimc_timeout_s, qos.DIMC_CMD_PERIOD_S)),

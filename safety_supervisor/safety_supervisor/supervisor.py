@@ -10,10 +10,10 @@ Output: one twist ``(vx, vy, vz, wx, wy, wz)`` [m/s, rad/s] and a level, evaluat
 rate by :meth:`SafetySupervisor.step` and, when a wrench makes things stricter, immediately by
 :meth:`SafetySupervisor.on_wrench`. Rules, first match wins:
 
-1. no valid wrench ever received: FAULT, zero twist (nothing is known about contact);
-2. ``|F| >= retreat_force_n``: RETREAT at ``-retreat_speed_m_s`` on z, other axes zero, held until
-   ``|F| < warn_force_n`` (hysteresis), for as long as that takes;
-3. newest wrench non-finite, or wrench older than ``wrench_timeout_s``: RETREAT;
+1. no wrench ever received: FAULT, zero twist (nothing is known about contact);
+2. newest wrench non-finite, or older than ``wrench_timeout_s``: RETREAT, bounded as in 4;
+3. ``|F| >= retreat_force_n``: RETREAT at ``-retreat_speed_m_s`` on z, other axes zero, held until
+   ``|F| < warn_force_n`` (hysteresis), for as long as the fresh wrench says so;
 4. a command stream lost (older than its timeout) or its newest message non-finite or out of
    range: RETREAT, until ``retreat_max_travel_m`` has been travelled, then FAULT with zero twist;
    a stream never received contributes zeros (a node that never started moves nothing);
@@ -168,16 +168,16 @@ class SafetySupervisor:
     def _rules(self, t_ns: int, dt_s: float) -> tuple[Level, str, Twist]:
         p = self.p
         retreat: Twist = (0.0, 0.0, -p.retreat_speed_m_s, 0.0, 0.0, 0.0)
-        if math.isnan(self._force_norm) and not self._wrench_nonfinite:
+        if self._wrench_t_ns is None:
             self._loss_travel_m = 0.0
             return Level.FAULT, 'waiting_for_wrench', ZERO
-        if self._force_retreat:
-            self._loss_travel_m = 0.0
-            return Level.RETREAT, 'force_retreat', retreat
         if self._wrench_nonfinite:
             loss = 'wrench_nonfinite'
         elif t_ns - self._wrench_t_ns > self._wrench_timeout_ns:
             loss = 'wrench_stale'
+        elif self._force_retreat:
+            self._loss_travel_m = 0.0
+            return Level.RETREAT, 'force_retreat', retreat
         else:
             loss = self._force_cmd.fault(t_ns) or self._dimc.fault(t_ns)
         if loss:
