@@ -52,7 +52,7 @@ class SafetySupervisorNode(Node):
             TwistStamped, 'force/cmd_vz', self._on_force_cmd,
             qos.command(max(p.admittance_timeout_s, qos.FORCE_CMD_PERIOD_S)),
             event_callbacks=events('force/cmd_vz'))
-        self.create_timer(1.0 / p.rate_hz, self._tick)
+        self.tick_timer = self.create_timer(1.0 / p.rate_hz, self._tick)
         self.create_timer(1.0 / p.state_rate_hz, self._heartbeat)
         self._publish_state(self._out, force=True)
         self.get_logger().info(

@@ -97,7 +97,8 @@ class SafetySupervisor:
     # ----------------------------------------------------------------------------- inputs
     def on_wrench(self, force_xyz: Sequence[float], t_ns: int) -> Output | None:
         """Record a wrench force [N]. Returns an output to publish now when the level becomes
-        stricter than the last one (a retreat is never left for the next tick), else None."""
+        stricter than the last one, or its reason changes at the same level (a retreat is never
+        left for the next tick), else None."""
         if all(math.isfinite(f) for f in force_xyz):
             self._wrench_nonfinite = False
             self._force_norm = math.sqrt(sum(f * f for f in force_xyz))
@@ -108,9 +109,10 @@ class SafetySupervisor:
         else:
             self._wrench_nonfinite = True
         self._wrench_t_ns = t_ns
-        before = self._level
+        before, reason = self._level, self._reason
         out = self._evaluate(t_ns, advance=False)
-        if _strictness(out.level) > _strictness(before):
+        stricter = _strictness(out.level) - _strictness(before)
+        if stricter > 0 or (stricter == 0 and out.reason != reason):
             return out
         return None
 

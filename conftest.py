@@ -1,0 +1,43 @@
+"""Test-wide set-up: each pytest run gets its own DDS domain on localhost only, so concurrent
+runs on one machine never see each other's nodes. Shared fixtures for rclpy tests."""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+
+# Before anything imports rclpy: the domain is read at context initialisation.
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+
+
+@pytest.fixture
+def rclpy_context() -> Iterator[None]:
+    """rclpy initialised for one test, shut down after it."""
+    import rclpy
+
+    rclpy.init()
+    try:
+        yield
+    finally:
+        rclpy.try_shutdown()
+
+
+def spin_until(executor, condition: Callable[[], bool], timeout_s: float,
+               step_s: float = 0.01) -> bool:
+    """Spin ``executor`` until ``condition()`` holds or ``timeout_s`` passes; return it."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if condition():
+            return True
+        executor.spin_once(timeout_sec=step_s)
+    return condition()
+
+
+@pytest.fixture
+def spin() -> Callable[..., bool]:
+    return spin_until

@@ -1,0 +1,116 @@
+"""The supervisor node in-process: wiring, immediate retreat, latched state, configuration."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import rclpy
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from rus_common import qos
+from rus_common.params import ConfigError
+from rus_interfaces.msg import SafetyState
+
+from safety_supervisor.node import SafetySupervisorNode
+
+CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'safety_supervisor.yaml'
+
+
+@pytest.fixture
+def graph(rclpy_context):
+    node = SafetySupervisorNode()
+    probe = rclpy.create_node('probe_supervisor_test')
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    ex.add_node(probe)
+    yield node, probe, ex
+    ex.shutdown()
+    probe.destroy_node()
+    node.destroy_node()
+
+
+def _wrench(fz: float, frame: str = 'probe') -> WrenchStamped:
+    msg = WrenchStamped()
+    msg.header.frame_id = frame
+    msg.wrench.force.z = fz
+    return msg
+
+
+def _twist(wy: float = 0.0, vz: float = 0.0) -> TwistStamped:
+    msg = TwistStamped()
+    msg.header.frame_id = 'probe'
+    msg.twist.angular.y = wy
+    msg.twist.linear.z = vz
+    return msg
+
+
+def test_merges_streams_and_retreats_from_the_wrench_callback(graph, spin) -> None:
+    node, probe, ex = graph
+    cmds, states = [], []
+    probe.create_subscription(TwistStamped, 'safety/cmd_twist', cmds.append,
+                              qos.command(qos.SAFETY_CMD_PERIOD_S))
+    probe.create_subscription(SafetyState, 'safety/state', states.append, qos.latched_state())
+    wrench = probe.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
+    dimc = probe.create_publisher(TwistStamped, 'dimc/cmd_twist',
+                                  qos.command(qos.DIMC_CMD_PERIOD_S))
+    force = probe.create_publisher(TwistStamped, 'force/cmd_vz',
+                                   qos.command(qos.FORCE_CMD_PERIOD_S))
+    # The latched state reaches a late subscriber: the supervisor is waiting for a wrench.
+    assert spin(ex, lambda: bool(states), 5.0)
+    assert (states[0].level, states[0].reason) == (SafetyState.FAULT, 'waiting_for_wrench')
+    assert spin(ex, lambda: min(wrench.get_subscription_count(), dimc.get_subscription_count(),
+                                force.get_subscription_count()) > 0, 5.0)
+
+    def feed(fz: float) -> None:
+        wrench.publish(_wrench(fz))
+        dimc.publish(_twist(wy=0.02, vz=0.009))   # vz must be ignored
+        force.publish(_twist(vz=0.0004))
+
+    assert spin(ex, lambda: (feed(2.0), bool(cmds) and cmds[-1].twist.angular.y > 0)[1], 5.0)
+    out = cmds[-1].twist
+    assert (out.angular.y, out.linear.z) == pytest.approx((0.02, 0.0004))
+    assert spin(ex, lambda: states[-1].level == SafetyState.OK, 2.0)
+    assert states[-1].dimc_fresh and states[-1].wrench_fresh
+
+    # The crossing wrench's own callback publishes the retreat: no tick in between.
+    node.tick_timer.cancel()
+    spin(ex, lambda: (feed(2.0), False)[1], 0.2)
+    n = len(cmds)
+    wrench.publish(_wrench(5.2))
+    assert spin(ex, lambda: len(cmds) > n, 2.0)
+    assert cmds[n].twist.linear.z == -0.005 and cmds[n].twist.angular.y == 0.0
+    assert spin(ex, lambda: any(s.reason == 'force_retreat' for s in states), 2.0)
+    retreat = next(s for s in states if s.reason == 'force_retreat')
+    assert retreat.level == SafetyState.RETREAT and retreat.retreat_count == 1
+    assert retreat.force_norm_n == pytest.approx(5.2)
+
+
+def test_messages_in_another_frame_are_dropped_and_counted(graph, spin) -> None:
+    node, probe, ex = graph
+    wrench = probe.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
+    assert spin(ex, lambda: wrench.get_subscription_count() > 0, 5.0)
+    assert spin(ex, lambda: (wrench.publish(_wrench(6.0, 'tool0')), node.dropped > 0)[1], 5.0)
+    assert node.core.retreat_count == 0
+
+
+def test_shipped_config_file_loads(rclpy_context) -> None:
+    node = SafetySupervisorNode(cli_args=['--ros-args', '--params-file', str(CONFIG)])
+    assert node.params.retreat_force_n == 5.0 and node.params.warn_force_n == 4.5
+    node.destroy_node()
+
+
+@pytest.mark.parametrize(('name', 'value'), [('retreat_force_n', 6.0), ('warn_force_n', 4.8),
+                                             ('max_linear_speed_m_s', 0.5),
+                                             ('retreat_force_N', 4.0)])
+def test_bad_start_up_values_name_the_parameter(rclpy_context, name: str, value) -> None:
+    with pytest.raises(ConfigError, match=f"'{name}'"):
+        SafetySupervisorNode(parameter_overrides=[Parameter(name, value=value)])
+
+
+def test_thresholds_cannot_change_at_run_time(graph) -> None:
+    node, _, _ = graph
+    result = node.set_parameters([Parameter('retreat_force_n', value=4.0)])[0]
+    assert not result.successful
+    assert node.params.retreat_force_n == 5.0
