@@ -8,10 +8,10 @@ from dataclasses import replace
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from rus_common.params import ParameterValueError
 
 from force_admittance.admittance import admittance_vz, force_norm
 from force_admittance.params import DEFAULT_DAMPING_N_S_PER_M, AdmittanceParams
+from rus_common.params import ParameterValueError
 
 P = AdmittanceParams()
 

@@ -7,11 +7,11 @@ import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+
+from force_admittance.node import ForceAdmittanceNode
 from rus_common import qos
 from rus_common.params import ConfigError
 from rus_interfaces.msg import ForceState
-
-from force_admittance.node import ForceAdmittanceNode
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import pytest
 import rclpy
 from rclpy.parameter import Parameter
+
 from rus_common.params import ConfigError, ParameterValueError, declare, on_update, param, validate
 
 

@@ -9,10 +9,10 @@ import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+
 from rus_common import qos
 from rus_common.params import ConfigError
 from rus_interfaces.msg import SafetyState
-
 from safety_supervisor.node import SafetySupervisorNode
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'safety_supervisor.yaml'
