@@ -378,9 +378,11 @@ def report(bench: Bench, stats: PublisherStats, args: argparse.Namespace,
     verdict = {True: 'PASS', False: 'FAIL'}
     print()
     load = os.getloadavg()
+    policy = f'SCHED_FIFO {args.rt_priority}' if args.rt_priority else 'default scheduler'
     print(f'supervisor reaction latency: {args.crossings} crossings after {args.warmup} '
           f'warm-up, ROS_DOMAIN_ID={domain_id}, {wall_s:.1f} s, {os.cpu_count()} CPUs, '
-          f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}')
+          f'load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}, {policy} for all three '
+          'processes')
     print(f'  {"latency [ms]":<22} {"n":>5} {"p50":>8} {"p90":>8} {"p99":>8} {"max":>8}')
     print(row('supervisor', sup))
     print(row('relay (bare rclpy)', relay))
@@ -416,6 +418,7 @@ def report(bench: Bench, stats: PublisherStats, args: argparse.Namespace,
             'low_force_n': LOW_FORCE_N, 'high_force_n': HIGH_FORCE_N, 'seed': args.seed,
             'ros_domain_id': domain_id, 'params_file': str(PARAMS_FILE),
             'rmw': rclpy.utilities.get_rmw_implementation_identifier(),
+            'sched_fifo_priority': args.rt_priority,
         },
         'wall_s': wall_s,
         'cpus': os.cpu_count(),
@@ -460,7 +463,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument('--startup-timeout', type=float, default=30.0,
                     help='seconds to wait for both processes to be discovered')
     ap.add_argument('--json', type=Path, default=None, help='write results as JSON here')
+    ap.add_argument('--rt-priority', type=int, default=0, metavar='N',
+                    help='run this process and both children under SCHED_FIFO priority N '
+                         '(1-99; as a safety node on the robot PC would run); 0: leave the '
+                         'default scheduler')
     args = ap.parse_args(argv)
+    if not 0 <= args.rt_priority <= 99:
+        ap.error('need 0 <= --rt-priority <= 99')
     if args.crossings < 1 or args.warmup < 0 or args.hold < 1 or args.rate <= 0:
         ap.error('need --crossings >= 1, --warmup >= 0, --hold >= 1, --rate > 0')
     if not 1 <= args.low_min <= args.low_max:
@@ -498,6 +507,15 @@ def main(argv: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGTERM, on_sigterm)
     signal.signal(signal.SIGINT, signal.default_int_handler)   # also when started with it ignored
+    if args.rt_priority:
+        # Before any thread or child exists: DDS threads and both children inherit the policy,
+        # so the supervisor and the relay are measured under the same scheduler.
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.rt_priority))
+        except PermissionError:
+            print('error: --rt-priority needs CAP_SYS_NICE (root or an rtprio limit)',
+                  file=sys.stderr)
+            return EXIT_START_FAILED
     # A benchmark holds the GIL only briefly per message; keep forced switches short anyway.
     sys.setswitchinterval(0.001)
 

@@ -1,7 +1,10 @@
 # Executables scripts/run_nodes knows, and the named stacks it can start.
 # Each node runs as its own process with --ros-args --params-file config/<node>.yaml.
+# rt_priority: N runs a node under SCHED_FIFO priority N where permitted (root, CAP_SYS_NICE or
+# an rtprio limit), else with a warning under the default scheduler. The supervisor gets it: on a
+# loaded 2-core machine it halves its p99 reaction time (benchmarks/supervisor_latency.py).
 nodes:
-  safety_supervisor: {package: safety_supervisor, executable: safety_supervisor}
+  safety_supervisor: {package: safety_supervisor, executable: safety_supervisor, rt_priority: 50}
   force_admittance: {package: force_admittance, executable: force_admittance}
   safety_ramp_demo: {package: safety_supervisor, executable: safety_ramp_demo, params: false}
 

@@ -37,3 +37,14 @@ def test_a_dying_node_stops_the_rest_and_fails_the_run(start_stack) -> None:
     assert stack.proc.wait(timeout=15) == 1
     assert any('force_admittance died with exit code -9' in line for line in stack.stderr)
     assert stack.wait_gone(['safety_supervisor'])
+
+
+def test_rt_priority_runs_the_supervisor_under_sched_fifo(start_stack) -> None:
+    stack = start_stack('--stack', 'safety', '--rt-priority', 'force_admittance=0')
+    assert stack.wait_log('safety_supervisor', 'supervising at')
+    assert stack.wait_log('force_admittance', 'admittance F*')
+    fifo_denied = any('not permitted' in line for line in stack.stderr)
+    expected = os.sched_getscheduler(0) if fifo_denied else os.SCHED_FIFO
+    assert os.sched_getscheduler(stack.pids['safety_supervisor']) == expected
+    assert os.sched_getscheduler(stack.pids['force_admittance']) == os.SCHED_OTHER
+    assert stack.stop() == 0
