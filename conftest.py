@@ -41,3 +41,29 @@ def spin_until(executor, condition: Callable[[], bool], timeout_s: float,
 @pytest.fixture
 def spin() -> Callable[..., bool]:
     return spin_until
+
+
+@pytest.fixture
+def in_process(rclpy_context):
+    """``start(node_factory)`` -> (node, probe, executor): the node under test, a probe node to
+    publish and subscribe from, and one executor spinning both; all destroyed after the test."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    made = []
+
+    def start(factory):
+        import rclpy
+
+        node = factory()
+        probe = rclpy.create_node(f'probe_{node.get_name()}_test')
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        ex.add_node(probe)
+        made.append((node, probe, ex))
+        return node, probe, ex
+
+    yield start
+    for node, probe, ex in made:
+        ex.shutdown()
+        probe.destroy_node()
+        node.destroy_node()

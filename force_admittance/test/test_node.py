@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import pytest
-import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from force_admittance.node import ForceAdmittanceNode
@@ -15,16 +13,8 @@ from rus_interfaces.msg import ForceState
 
 
 @pytest.fixture
-def graph(rclpy_context):
-    node = ForceAdmittanceNode()
-    probe = rclpy.create_node('probe_admittance_test')
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    ex.add_node(probe)
-    yield node, probe, ex
-    ex.shutdown()
-    probe.destroy_node()
-    node.destroy_node()
+def graph(in_process):
+    return in_process(ForceAdmittanceNode)
 
 
 def _wrench(fz: float, frame: str = 'probe') -> WrenchStamped:

@@ -5,9 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-import rclpy
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
 from rus_common import qos
@@ -19,16 +17,8 @@ CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'safety_supervisor.yam
 
 
 @pytest.fixture
-def graph(rclpy_context):
-    node = SafetySupervisorNode()
-    probe = rclpy.create_node('probe_supervisor_test')
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
-    ex.add_node(probe)
-    yield node, probe, ex
-    ex.shutdown()
-    probe.destroy_node()
-    node.destroy_node()
+def graph(in_process):
+    return in_process(SafetySupervisorNode)
 
 
 def _wrench(fz: float, frame: str = 'probe') -> WrenchStamped:
