@@ -89,7 +89,8 @@ def _descriptor(f: dataclasses.Field) -> ParameterDescriptor:
     lo, hi = meta.get('minimum'), meta.get('maximum')
     bounds = [f'>= {lo}'] if lo is not None else []
     bounds += [f'<= {hi}'] if hi is not None else []
-    desc.additional_constraints = ' and '.join(bounds) + unit
+    if bounds:
+        desc.additional_constraints = ' and '.join(bounds) + unit
     if lo is not None and hi is not None:
         if kind is float:
             desc.floating_point_range = [FloatingPointRange(from_value=float(lo),
