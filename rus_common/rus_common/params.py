@@ -73,6 +73,13 @@ def validate(instance: Any) -> None:
             raise ParameterValueError(f.name, f'{value}{unit} exceeds the limit {hi}{unit}')
 
 
+def _as_schema_type(template: Any, value: Any) -> Any:
+    """An integer given for a float field ("rate_hz: 125") as a float; anything else as is."""
+    if isinstance(template, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
 def _descriptor(f: dataclasses.Field) -> ParameterDescriptor:
     kind = type(f.default)
     types = {float: ParameterType.PARAMETER_DOUBLE, bool: ParameterType.PARAMETER_BOOL,
@@ -113,10 +120,7 @@ def declare(node: Any, schema: type[T]) -> T:
             node.declare_parameter(f.name, f.default, _descriptor(f))
         except Exception as exc:  # rclpy raises several exception types for bad overrides
             raise ConfigError(f"parameter '{f.name}': {exc}") from exc
-        value = node.get_parameter(f.name).value
-        if type(f.default) is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        values[f.name] = value
+        values[f.name] = _as_schema_type(f.default, node.get_parameter(f.name).value)
     overrides = getattr(node, '_parameter_overrides', {})
     unknown = sorted(set(overrides) - set(values) - _BUILTIN_PARAMETERS)
     if unknown:
@@ -139,13 +143,8 @@ def on_update(node: Any, current: Callable[[], T], apply: Callable[[T], None]) -
         names = {f.name for f in dataclasses.fields(old)}
         changes = {}
         for p in parameters:
-            if p.name not in names:
-                continue
-            value = p.value
-            if isinstance(getattr(old, p.name), float) and isinstance(value, int) \
-                    and not isinstance(value, bool):
-                value = float(value)
-            changes[p.name] = value
+            if p.name in names:
+                changes[p.name] = _as_schema_type(getattr(old, p.name), p.value)
         if not changes:
             return SetParametersResult(successful=True)
         try:

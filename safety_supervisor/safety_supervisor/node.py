@@ -116,15 +116,15 @@ class SafetySupervisorNode(Node):
             else:
                 self.get_logger().warn(text)
         self._last_state = key
-        now = self._now()
-        wrench, dimc, force_cmd = self.core.freshness(now)
+        now = self.get_clock().now()
+        wrench, dimc, force_cmd = self.core.freshness(now.nanoseconds)
         p = self.params
         msg = SafetyState(
             level=int(out.level), reason=out.reason, force_norm_n=float(out.force_norm_n),
             warn_force_n=p.warn_force_n, retreat_force_n=p.retreat_force_n,
             wrench_fresh=wrench, dimc_fresh=dimc, admittance_fresh=force_cmd,
             retreat_count=self.core.retreat_count, dropped_messages=self.dropped)
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = now.to_msg()
         msg.header.frame_id = p.probe_frame
         self._state_pub.publish(msg)
 

@@ -73,7 +73,7 @@ class _Stream:
         return ''
 
     def fresh(self, t_ns: int) -> bool:
-        return self.t_ns is not None and not self.invalid and t_ns - self.t_ns <= self.timeout_ns
+        return self.t_ns is not None and not self.fault(t_ns)
 
 
 class SafetySupervisor:
@@ -147,13 +147,16 @@ class SafetySupervisor:
 
     def freshness(self, t_ns: int) -> tuple[bool, bool, bool]:
         """(wrench, dimc, admittance) fresh at ``t_ns``."""
-        wrench = (self._wrench_t_ns is not None and not self._wrench_nonfinite
-                  and t_ns - self._wrench_t_ns <= self._wrench_timeout_ns)
+        wrench = self._wrench_t_ns is not None and not self._wrench_fault(t_ns)
         return wrench, self._dimc.fresh(t_ns), self._force_cmd.fresh(t_ns)
 
-    @property
-    def force_norm_n(self) -> float:
-        return self._force_norm
+    def _wrench_fault(self, t_ns: int) -> str:
+        """'' when the newest wrench is finite and fresh, else the reason. Needs one wrench."""
+        if self._wrench_nonfinite:
+            return 'wrench_nonfinite'
+        if t_ns - self._wrench_t_ns > self._wrench_timeout_ns:
+            return 'wrench_stale'
+        return ''
 
     def _evaluate(self, t_ns: int, advance: bool) -> Output:
         dt_s = 0.0
@@ -173,15 +176,11 @@ class SafetySupervisor:
         if self._wrench_t_ns is None:
             self._loss_travel_m = 0.0
             return Level.FAULT, 'waiting_for_wrench', ZERO
-        if self._wrench_nonfinite:
-            loss = 'wrench_nonfinite'
-        elif t_ns - self._wrench_t_ns > self._wrench_timeout_ns:
-            loss = 'wrench_stale'
-        elif self._force_retreat:
+        loss = self._wrench_fault(t_ns)
+        if not loss and self._force_retreat:
             self._loss_travel_m = 0.0
             return Level.RETREAT, 'force_retreat', retreat
-        else:
-            loss = self._force_cmd.fault(t_ns) or self._dimc.fault(t_ns)
+        loss = loss or self._force_cmd.fault(t_ns) or self._dimc.fault(t_ns)
         if loss:
             # A retreat from lost inputs is bounded: past the travel limit the probe is clear
             # of the tissue, and moving further on no information is not safer.
