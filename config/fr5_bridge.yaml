@@ -1,0 +1,29 @@
+# FR5 bridge: the one robot interface (XML-RPC 20003 + state push 20004), same code for the
+# emulator and the arm. Executes only safety/cmd_twist, as ServoCart mode-2 (tool-frame)
+# increments, under its own watchdog. Everything here is read-only at run time.
+fr5_bridge:
+  ros__parameters:
+    backend: sim                     # sim: 127.0.0.1; fr5: 192.168.58.2 (teach port)
+    host: ''                         # non-empty overrides the backend's address
+    rpc_port: 20003
+    state_port: 20004
+    rpc_timeout_s: 0.5               # socket timeout of one XML-RPC call
+    cmd_period_s: 0.008              # servo period = ServoCart cmdT
+    state_period_ms: 8               # SetRobotRealtimeStateSamplePeriod at activation (1-100)
+    tool_x_mm: 0.0                   # probe TCP in the flange frame (SetToolCoord t_coord):
+    tool_y_mm: 0.0                   # the sim probe's face is 185 mm along flange z,
+    tool_z_mm: 185.0                 # axes = flange axes (x lateral, y elevational, z beam)
+    tool_rx_deg: 0.0
+    tool_ry_deg: 0.0
+    tool_rz_deg: 0.0
+    tool_id: 1                       # tool coordinate number 1-15
+    max_step_mm: 0.08                # per 8 ms step = 10 mm/s (the supervisor's clamp)
+    max_step_deg: 0.04               # per 8 ms step = 5 deg/s
+    max_step_delta_mm: 0.008         # step-to-step change: 0 -> 10 mm/s in 80 ms
+    max_step_delta_deg: 0.004
+    cmd_timeout_s: 0.05              # ~6 supervisor periods without safety/cmd_twist: stop
+    state_timeout_s: 0.05            # ~6 state periods without a valid frame: stop
+    status_rate_hz: 10.0
+    probe_frame: probe
+    base_frame: fr5_base
+    auto_enable: true                # activate at start, after link loss or a cleared fault

@@ -1,0 +1,301 @@
+"""Standard-library clients of the FR5 controller: XML-RPC commands and the 20004 state push.
+
+- :class:`RpcClient`: XML-RPC on port 20003 over one kept-alive HTTP/1.1 connection with a socket
+  timeout; calls are serialised by one lock (the controller is a single-writer channel). Errors
+  are typed: :class:`RpcTimeout`, :class:`RpcFault` (XML-RPC faults such as -506 unknown method,
+  -502 bad arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError`.
+- :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with exponential
+  back-off and hands every valid frame to a callback with its host monotonic receive time.
+
+No ROS here; the node composes these with the pure cores.
+"""
+
+from __future__ import annotations
+
+import http.client
+import logging
+import socket
+import threading
+import time
+import xmlrpc.client
+from collections.abc import Callable
+from typing import Any
+
+from fr5_bridge.protocol import RobotState, StateFrameParser
+
+_log = logging.getLogger(__name__)
+
+
+class RpcError(Exception):
+    """Base of every XML-RPC failure; ``method`` names the call."""
+
+    def __init__(self, method: str, message: str) -> None:
+        self.method = method
+        super().__init__(f'{method}: {message}')
+
+
+class RpcTimeout(RpcError):
+    """No reply within the socket timeout. Whether the controller executed the call is unknown."""
+
+    def __init__(self, method: str, timeout_s: float) -> None:
+        self.timeout_s = timeout_s
+        super().__init__(method, f'no reply within {timeout_s:g} s')
+
+
+class RpcLinkError(RpcError):
+    """The connection could not be made or broke (refused, reset, malformed HTTP)."""
+
+
+class RpcFault(RpcError):
+    """An XML-RPC fault from the controller (-506 unknown method, -502 bad arguments, ...)."""
+
+    def __init__(self, method: str, code: int, message: str) -> None:
+        self.code = code
+        self.fault_message = message
+        super().__init__(method, f'fault {code}: {message}')
+
+
+class RpcCallError(RpcError):
+    """The call returned a non-zero error code (e.g. 14 execution failed, 99 safety stop)."""
+
+    def __init__(self, method: str, code: int) -> None:
+        self.code = code
+        super().__init__(method, f'returned error code {code}')
+
+
+class _TimeoutTransport(xmlrpc.client.Transport):
+    """HTTP/1.1 transport that keeps one connection open and applies a socket timeout.
+
+    ``xmlrpc.client.Transport`` already caches its connection between requests; this adds the
+    timeout (applied when the connection is made) and disables Nagle so a small request is not
+    held back behind the previous one's ACK.
+    """
+
+    def __init__(self, timeout_s: float) -> None:
+        super().__init__()
+        self.timeout_s = timeout_s
+
+    def make_connection(self, host: Any) -> http.client.HTTPConnection:
+        conn = super().make_connection(host)
+        conn.timeout = self.timeout_s
+        if conn.sock is None:
+            conn.connect()
+            conn.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return conn
+
+
+class RpcClient:
+    """XML-RPC client of the controller's port 20003 (``http://host:port`` POSTs to ``/RPC2``).
+
+    Every call holds one lock, so calls from several threads are serialised. After a timeout or
+    a broken connection the connection is closed, so a late reply can never be read as the
+    answer to the next call; the next call reconnects.
+    """
+
+    def __init__(self, host: str, port: int, timeout_s: float) -> None:
+        if not timeout_s > 0.0:
+            raise ValueError(f'timeout_s must be > 0, got {timeout_s}')
+        self.host, self.port, self.timeout_s = host, port, timeout_s
+        self._transport = _TimeoutTransport(timeout_s)
+        self._proxy = xmlrpc.client.ServerProxy(f'http://{host}:{port}',
+                                                transport=self._transport, allow_none=False)
+        self._lock = threading.Lock()
+        self.calls = 0
+        self.timeouts = 0
+        self.failures = 0
+        self.last_call_s = 0.0       # duration of the latest completed call
+
+    def call(self, method: str, *params: Any) -> Any:
+        """The raw result of ``method(*params)``; raises an :class:`RpcError` subclass."""
+        with self._lock:
+            self.calls += 1
+            t0 = time.perf_counter()
+            try:
+                result = getattr(self._proxy, method)(*params)
+            except xmlrpc.client.Fault as exc:
+                self.failures += 1
+                raise RpcFault(method, int(exc.faultCode), str(exc.faultString)) from None
+            except TimeoutError:
+                self.timeouts += 1
+                self._transport.close()
+                raise RpcTimeout(method, self.timeout_s) from None
+            except (OSError, http.client.HTTPException, xmlrpc.client.ProtocolError,
+                    xmlrpc.client.ResponseError) as exc:
+                self.failures += 1
+                self._transport.close()
+                raise RpcLinkError(method, f'{type(exc).__name__}: {exc}') from None
+            self.last_call_s = time.perf_counter() - t0
+            return result
+
+    def command(self, method: str, *params: Any) -> None:
+        """A setter or motion call: the reply is a bare int error code, 0 = OK."""
+        result = self.call(method, *params)
+        code = result[0] if isinstance(result, (list, tuple)) and result else result
+        if isinstance(code, bool) or not isinstance(code, int):
+            raise RpcCallError(method, -1)
+        if code != 0:
+            raise RpcCallError(method, code)
+
+    def get(self, method: str, *params: Any) -> list[Any]:
+        """A getter: the reply is ``[err, v1, v2, ...]``; returns ``[v1, v2, ...]`` when err = 0.
+
+        A bare int reply (some firmware answers an error that way) is an error code.
+        """
+        result = self.call(method, *params)
+        if isinstance(result, (list, tuple)) and result and isinstance(result[0], int):
+            if result[0] != 0:
+                raise RpcCallError(method, int(result[0]))
+            return list(result[1:])
+        if isinstance(result, int) and not isinstance(result, bool):
+            raise RpcCallError(method, result if result != 0 else -1)
+        raise RpcCallError(method, -1)
+
+    def close(self) -> None:
+        with self._lock:
+            self._transport.close()
+
+
+class StateLink:
+    """Receive-only reader of the 20004 state push, in its own thread.
+
+    Connects, shuts its write side (the client never sends on this port), feeds every received
+    chunk to a :class:`StateFrameParser` and calls ``on_state(state, t_recv_ns)`` for each valid
+    frame, ``t_recv_ns`` being ``time.monotonic_ns()`` right after ``recv`` returned. A refused
+    connection, EOF, error or ``stall_reconnect_s`` without a byte closes the socket and retries
+    after an exponential back-off from ``backoff_min_s`` to ``backoff_max_s``; the back-off resets
+    once a connection has delivered a valid frame. Exceptions raised by ``on_state`` are counted
+    and logged, never allowed to end the thread.
+    """
+
+    def __init__(self, host: str, port: int,
+                 on_state: Callable[[RobotState, int], None], *,
+                 connect_timeout_s: float = 0.5, stall_reconnect_s: float = 1.0,
+                 backoff_min_s: float = 0.1, backoff_max_s: float = 2.0,
+                 on_event: Callable[[str], None] | None = None,
+                 recv_bytes: int = 65536) -> None:
+        self.host, self.port = host, port
+        self._on_state = on_state
+        self._on_event = on_event or (lambda text: _log.info(text))
+        self.connect_timeout_s = connect_timeout_s
+        self.stall_reconnect_s = stall_reconnect_s
+        self.backoff_min_s, self.backoff_max_s = backoff_min_s, backoff_max_s
+        self._recv_bytes = recv_bytes
+        self.parser = StateFrameParser()
+        self.connected = False
+        self.connects = 0
+        self.connect_failures = 0
+        self.disconnects = 0
+        self.bytes_received = 0
+        self.callback_errors = 0
+        self.last_state: RobotState | None = None
+        self.last_recv_ns: int | None = None      # monotonic receive time of the newest valid frame
+        self._backoff_s = backoff_min_s
+        self._stop = threading.Event()
+        self._sock: socket.socket | None = None
+        self._sock_lock = threading.Lock()
+        self._thread = threading.Thread(target=self._run, name='fr5_state_link', daemon=True)
+
+    # ------------------------------------------------------------------ public
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        self._stop.set()
+        self._close_socket()
+        if self._thread.is_alive():
+            self._thread.join(timeout_s)
+
+    def age_s(self, now_ns: int) -> float:
+        """Seconds since the newest valid frame arrived (inf before the first)."""
+        if self.last_recv_ns is None:
+            return float('inf')
+        return max(0.0, (now_ns - self.last_recv_ns) * 1e-9)
+
+    @property
+    def bad_frames(self) -> int:
+        return self.parser.counters.bad_frames
+
+    # ------------------------------------------------------------------ thread
+    def _close_socket(self) -> None:
+        with self._sock_lock:
+            sock, self._sock = self._sock, None
+        if sock is not None:
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            sock.close()
+
+    def _run(self) -> None:
+        failures_in_row = 0
+        while not self._stop.is_set():
+            try:
+                sock = socket.create_connection((self.host, self.port),
+                                                timeout=self.connect_timeout_s)
+            except OSError as exc:
+                self.connect_failures += 1
+                failures_in_row += 1
+                if failures_in_row == 1 or failures_in_row % 20 == 0:
+                    self._on_event(f'state link {self.host}:{self.port}: connect failed '
+                                   f'({exc}, {failures_in_row} in a row); retrying every '
+                                   f'<= {self.backoff_max_s:g} s')
+                self._wait_backoff()
+                continue
+            failures_in_row = 0
+            with self._sock_lock:
+                if self._stop.is_set():
+                    sock.close()
+                    return
+                self._sock = sock
+            self._serve(sock)
+            self._close_socket()
+            if self.connected:
+                self.connected = False
+                self.disconnects += 1
+            if not self._stop.is_set():
+                self._wait_backoff()
+
+    def _wait_backoff(self) -> None:
+        self._stop.wait(self._backoff_s)
+        self._backoff_s = min(self.backoff_max_s, self._backoff_s * 2.0)
+
+    def _serve(self, sock: socket.socket) -> None:
+        try:
+            sock.shutdown(socket.SHUT_WR)
+        except OSError:
+            pass
+        sock.settimeout(self.stall_reconnect_s)
+        self.parser.reset()
+        self.connected = True
+        self.connects += 1
+        self._on_event(f'state link {self.host}:{self.port}: connected')
+        good = False
+        while not self._stop.is_set():
+            try:
+                data = sock.recv(self._recv_bytes)
+            except TimeoutError:
+                self._on_event(f'state link: no data for {self.stall_reconnect_s:g} s; '
+                               'reconnecting')
+                return
+            except OSError as exc:
+                if not self._stop.is_set():
+                    self._on_event(f'state link: receive failed ({exc}); reconnecting')
+                return
+            t_recv_ns = time.monotonic_ns()
+            if not data:
+                self._on_event('state link: closed by the controller; reconnecting')
+                return
+            self.bytes_received += len(data)
+            for state in self.parser.feed(data):
+                self.last_state = state
+                self.last_recv_ns = t_recv_ns
+                if not good:
+                    good = True
+                    self._backoff_s = self.backoff_min_s
+                try:
+                    self._on_state(state, t_recv_ns)
+                except Exception as exc:  # contain callback bugs: the link must keep reading
+                    self.callback_errors += 1
+                    if self.callback_errors == 1 or self.callback_errors % 1000 == 0:
+                        self._on_event(f'state callback raised {type(exc).__name__}: {exc} '
+                                       f'({self.callback_errors} so far)')

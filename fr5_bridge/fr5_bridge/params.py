@@ -1,0 +1,118 @@
+"""Parameter schema of the FR5 bridge. Everything that moves the arm is read-only at run time.
+
+Step caps: the supervisor clamps ``safety/cmd_twist`` to 10 mm/s and 5 deg/s; at the 8 ms servo
+period that is 0.08 mm and 0.04 deg per step, the defaults here. The hard limits cap a step at the
+supervisor's own hard limits (20 mm/s, 15 deg/s) whatever the servo period, so this file can make
+the bridge stricter than the supervisor, never laxer.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
+from fr5_bridge.servo import ServoLimits
+from rus_common.params import ParameterValueError, param, validate
+
+BACKEND_HOSTS = {'sim': SIM_HOST, 'fr5': DEFAULT_ARM_HOST}
+HARD_MAX_LINEAR_SPEED_MM_S = 20.0          # = safety_supervisor HARD_MAX_LINEAR_SPEED_M_S
+HARD_MAX_ANGULAR_SPEED_DEG_S = 15.0        # = safety_supervisor HARD_MAX_ANGULAR_SPEED_RAD_S
+HARD_MAX_CMD_TIMEOUT_S = 0.2
+HARD_MAX_STATE_TIMEOUT_S = 0.5
+# The probe TCP of the simulated probe: its face 185 mm along flange z, axes = flange axes.
+DEFAULT_TOOL_COORD = (0.0, 0.0, 185.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class BridgeParams:
+    backend: str = param('sim', "Controller: 'sim' (emulator on 127.0.0.1) or 'fr5' (the arm)",
+                         read_only=True)
+    host: str = param('', 'Controller address; empty = by backend (sim 127.0.0.1, fr5 '
+                      f'{DEFAULT_ARM_HOST})', read_only=True)
+    rpc_port: int = param(RPC_PORT, 'XML-RPC command port', minimum=1, maximum=65535,
+                          read_only=True)
+    state_port: int = param(STATE_PORT, 'Real-time state push port', minimum=1, maximum=65535,
+                            read_only=True)
+    rpc_timeout_s: float = param(0.5, 'Socket timeout of one XML-RPC call', unit='s',
+                                 minimum=0.01, maximum=10.0, read_only=True)
+    cmd_period_s: float = param(0.008, 'Servo period = ServoCart cmdT (vendor range 1-16 ms)',
+                                unit='s', minimum=0.001, maximum=0.016, read_only=True)
+    state_period_ms: int = param(8, 'State push period requested at activation', unit='ms',
+                                 minimum=1, maximum=100, read_only=True)
+    tool_x_mm: float = param(DEFAULT_TOOL_COORD[0], 'Probe TCP relative to the flange: x',
+                             unit='mm', minimum=-500.0, maximum=500.0, read_only=True)
+    tool_y_mm: float = param(DEFAULT_TOOL_COORD[1], 'Probe TCP relative to the flange: y',
+                             unit='mm', minimum=-500.0, maximum=500.0, read_only=True)
+    tool_z_mm: float = param(DEFAULT_TOOL_COORD[2], 'Probe TCP relative to the flange: z',
+                             unit='mm', minimum=-500.0, maximum=500.0, read_only=True)
+    tool_rx_deg: float = param(DEFAULT_TOOL_COORD[3], 'Probe TCP relative to the flange: rx',
+                               unit='deg', minimum=-180.0, maximum=180.0, read_only=True)
+    tool_ry_deg: float = param(DEFAULT_TOOL_COORD[4], 'Probe TCP relative to the flange: ry',
+                               unit='deg', minimum=-180.0, maximum=180.0, read_only=True)
+    tool_rz_deg: float = param(DEFAULT_TOOL_COORD[5], 'Probe TCP relative to the flange: rz',
+                               unit='deg', minimum=-180.0, maximum=180.0, read_only=True)
+    tool_id: int = param(1, 'Tool coordinate number given to SetToolCoord', minimum=1,
+                         maximum=15, read_only=True)
+    max_step_mm: float = param(0.08, 'Cap on each linear increment per servo period', unit='mm',
+                               minimum=0.0, maximum=1.0, read_only=True)
+    max_step_deg: float = param(0.04, 'Cap on each angular increment per servo period',
+                                unit='deg', minimum=0.0, maximum=1.0, read_only=True)
+    max_step_delta_mm: float = param(0.008, 'Cap on the change of a linear increment from one '
+                                     'period to the next (acceleration)', unit='mm',
+                                     minimum=0.0001, maximum=1.0, read_only=True)
+    max_step_delta_deg: float = param(0.004, 'Cap on the change of an angular increment from '
+                                      'one period to the next', unit='deg', minimum=0.0001,
+                                      maximum=1.0, read_only=True)
+    cmd_timeout_s: float = param(0.05, 'No fresh safety/cmd_twist for this long: stop servoing',
+                                 unit='s', minimum=0.002, maximum=HARD_MAX_CMD_TIMEOUT_S,
+                                 read_only=True)
+    state_timeout_s: float = param(0.05, 'Newest state frame older than this: link stale, stop '
+                                   'servoing', unit='s', minimum=0.002,
+                                   maximum=HARD_MAX_STATE_TIMEOUT_S, read_only=True)
+    status_rate_hz: float = param(10.0, 'Heartbeat rate of fr5/status (also sent on change)',
+                                  unit='Hz', minimum=1.0, maximum=100.0, read_only=True)
+    probe_frame: str = param('probe', 'Frame of ft/wrench and of accepted safety/cmd_twist',
+                             read_only=True)
+    base_frame: str = param('fr5_base', 'Frame of fr5/tcp_pose (the robot base)',
+                            read_only=True)
+    auto_enable: bool = param(True, 'Run the activation sequence at start and after a link loss '
+                              'or a cleared fault; false: only fr5/enable activates',
+                              read_only=True)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if self.backend not in BACKEND_HOSTS:
+            raise ParameterValueError('backend', f"'{self.backend}' is not one of "
+                                      f'{", ".join(sorted(BACKEND_HOSTS))}')
+        if self.max_step_mm / self.cmd_period_s > HARD_MAX_LINEAR_SPEED_MM_S + 1e-9:
+            raise ParameterValueError('max_step_mm', f'{self.max_step_mm} mm per '
+                                      f'{self.cmd_period_s} s exceeds '
+                                      f'{HARD_MAX_LINEAR_SPEED_MM_S:g} mm/s')
+        if self.max_step_deg / self.cmd_period_s > HARD_MAX_ANGULAR_SPEED_DEG_S + 1e-9:
+            raise ParameterValueError('max_step_deg', f'{self.max_step_deg} deg per '
+                                      f'{self.cmd_period_s} s exceeds '
+                                      f'{HARD_MAX_ANGULAR_SPEED_DEG_S:g} deg/s')
+        if self.cmd_timeout_s < 2.0 * self.cmd_period_s:
+            raise ParameterValueError('cmd_timeout_s', 'must cover at least two servo periods '
+                                      f'({2.0 * self.cmd_period_s:g} s)')
+        if self.state_timeout_s < 2.0e-3 * self.state_period_ms:
+            raise ParameterValueError('state_timeout_s', 'must cover at least two state '
+                                      f'periods ({2.0e-3 * self.state_period_ms:g} s)')
+        for name in ('probe_frame', 'base_frame'):
+            if not getattr(self, name):
+                raise ParameterValueError(name, 'must not be empty')
+
+    @property
+    def resolved_host(self) -> str:
+        return self.host or BACKEND_HOSTS[self.backend]
+
+    @property
+    def tool_coord(self) -> list[float]:
+        """SetToolCoord's t_coord: [x, y, z mm, rx, ry, rz deg] of the TCP in the flange frame."""
+        return [self.tool_x_mm, self.tool_y_mm, self.tool_z_mm,
+                self.tool_rx_deg, self.tool_ry_deg, self.tool_rz_deg]
+
+    def servo_limits(self) -> ServoLimits:
+        names = {f.name for f in dataclasses.fields(ServoLimits)}
+        return ServoLimits(**{n: getattr(self, n) for n in names})

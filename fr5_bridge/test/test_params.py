@@ -1,0 +1,68 @@
+"""The bridge's parameter schema, its hard limits, and the shipped configuration."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+
+from fr5_bridge.convert import pose_to_si, rpy_deg_to_quaternion
+from fr5_bridge.params import BridgeParams
+from rus_common.params import ParameterValueError
+
+CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'fr5_bridge.yaml'
+
+
+def test_defaults_and_host_by_backend() -> None:
+    p = BridgeParams()
+    assert p.resolved_host == '127.0.0.1' and (p.rpc_port, p.state_port) == (20003, 20004)
+    assert BridgeParams(backend='fr5').resolved_host == '192.168.58.2'
+    assert BridgeParams(backend='fr5', host='192.168.57.2').resolved_host == '192.168.57.2'
+    assert p.tool_coord == [0.0, 0.0, 185.0, 0.0, 0.0, 0.0]
+    lim = p.servo_limits()
+    assert (lim.cmd_period_s, lim.max_step_mm, lim.cmd_timeout_s) == (0.008, 0.08, 0.05)
+
+
+@pytest.mark.parametrize(('change', 'name'), [
+    (dict(backend='ur5'), 'backend'),
+    (dict(max_step_mm=0.2), 'max_step_mm'),                  # 25 mm/s at 8 ms
+    (dict(cmd_period_s=0.002, max_step_mm=0.01), 'max_step_deg'),   # 20 deg/s
+    (dict(cmd_timeout_s=0.01), 'cmd_timeout_s'),             # under two periods
+    (dict(state_period_ms=50, state_timeout_s=0.05), 'state_timeout_s'),
+    (dict(probe_frame=''), 'probe_frame'),
+    (dict(rpc_port=0), 'rpc_port'),
+    (dict(cmd_timeout_s=0.5), 'cmd_timeout_s'),              # beyond the hard limit
+])
+def test_bad_values_name_the_parameter(change: dict, name: str) -> None:
+    with pytest.raises(ParameterValueError, match=f"'{name}'"):
+        BridgeParams(**change)
+
+
+def test_shipped_yaml_holds_exactly_the_defaults() -> None:
+    values = yaml.safe_load(CONFIG.read_text())['fr5_bridge']['ros__parameters']
+    defaults = {f.name: f.default for f in dataclasses.fields(BridgeParams)}
+    assert values == defaults
+
+
+def test_rpy_quaternion_is_rz_ry_rx() -> None:
+    np = pytest.importorskip('numpy')
+
+    def rot(axis: int, deg: float):
+        c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        m = np.eye(3)
+        i, j = [(1, 2), (2, 0), (0, 1)][axis]
+        m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+        return m
+
+    rx, ry, rz = 30.0, -50.0, 120.0
+    x, y, z, w = rpy_deg_to_quaternion(rx, ry, rz)
+    q_mat = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    assert np.allclose(q_mat, rot(2, rz) @ rot(1, ry) @ rot(0, rx))
+    pos, quat = pose_to_si((-497.0, -102.0, 477.0, 180.0, 0.0, 90.0))
+    assert pos == pytest.approx((-0.497, -0.102, 0.477))
+    assert sum(q * q for q in quat) == pytest.approx(1.0)
