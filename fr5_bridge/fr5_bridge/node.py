@@ -16,7 +16,9 @@ Activation (at start when ``auto_enable``, after a link loss or a cleared fault,
 ``fr5/enable true``): GetControllerIP (liveness), GetSoftwareVersion (logged), ResetAllError,
 Mode(0), RobotEnable(1), SetToolCoord (the probe TCP), FT_SetRCS(0) (F/T in the tool frame),
 SetRobotRealtimeStateSamplePeriod, StopMotion, ServoMoveEnd. ServoMoveStart follows when the
-watchdog first lets servoing begin.
+watchdog first lets servoing begin. An e-stop, ``fr5/stop`` and ``fr5/enable false`` hold the
+bridge until ``fr5/enable true`` (releasing the e-stop is not consent to move); a controller fault
+that someone clears re-activates automatically, as do a recovered link and XML-RPC.
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ ACTIVATION_BACKOFF_MIN_S = 0.2
 ACTIVATION_BACKOFF_MAX_S = 2.0
 HELD_STOPPED = 'stopped_by_operator'
 HELD_DISABLED = 'disabled_by_operator'
+HELD_ESTOP = 'estop_enable_required'
 
 
 class Fr5BridgeNode(Node):
@@ -283,6 +286,9 @@ class Fr5BridgeNode(Node):
             except queue.Empty:
                 break
         h = self._health(now_ns)
+        if h.estop and self._held != HELD_DISABLED:
+            # Releasing the e-stop is not consent to move: fr5/enable true re-activates.
+            self._held = HELD_ESTOP
         if self.activated and not (self._link_good(h) and h.rpc_ok
                                    and self._controller_healthy(h)):
             # A loss or a fault ends the session: after it clears, activation runs again.

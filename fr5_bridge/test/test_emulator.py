@@ -1,0 +1,304 @@
+"""The bridge against the FR5 emulator over real sockets: the bridge's code, the emulator's
+protocol, nothing mocked. Each test starts an emulator on ephemeral ports and the bridge node
+in-process; a probe node streams ``safety/cmd_twist`` at 125 Hz from an executor timer."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+
+from fr5_bridge.convert import rpy_deg_to_quaternion
+from fr5_bridge.node import Fr5BridgeNode
+from rus_common import qos
+from rus_interfaces.msg import RobotStatus
+
+emulator = pytest.importorskip('sim_phantom.fr5_emulator.server')
+from sim_phantom.fr5_emulator.arm import KinematicArm  # noqa: E402
+from sim_phantom.fr5_emulator.controller import Fr5Controller  # noqa: E402
+from sim_phantom.fr5_emulator.kinematics import HOME_DEG  # noqa: E402
+
+ACTIVATION = ['GetControllerIP', 'GetSoftwareVersion', 'ResetAllError', 'Mode', 'RobotEnable',
+              'SetToolCoord', 'FT_SetRCS', 'SetRobotRealtimeStateSamplePeriod', 'StopMotion',
+              'ServoMoveEnd']
+REFUSED = 'rpc: ServoCart: returned error code 14'
+
+
+class Rig:
+    """Emulator + bridge + a probe node that publishes ``twist`` (None: nothing) every 8 ms."""
+
+    def __init__(self, in_process, **overrides) -> None:
+        self.arm = KinematicArm(q0_deg=HOME_DEG, ft_model=None)
+        self.ctrl = Fr5Controller(self.arm, state_period_ms=8)
+        self.emu = emulator.Fr5Emulator(self.ctrl, self.arm, host='127.0.0.1', rpc_port=0,
+                                        state_port=0, cmd_port=0, own_clock=True)
+        self.emu.start()
+        params = dict(host='127.0.0.1', rpc_port=self.emu.rpc_port,
+                      state_port=self.emu.state_port, rpc_timeout_s=0.2)
+        params.update(overrides)
+        self.node, self.probe, self.ex = in_process(lambda: Fr5BridgeNode(
+            parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]))
+        self.twist: tuple | None = None
+        self.status: list[RobotStatus] = []
+        self.joints: list[JointState] = []
+        self.wrenches: list[WrenchStamped] = []
+        self.poses: list[PoseStamped] = []
+        p = self.probe
+        p.create_subscription(RobotStatus, 'fr5/status', self.status.append, qos.state_stream())
+        p.create_subscription(JointState, 'fr5/joint_states', self.joints.append, qos.sensor())
+        p.create_subscription(WrenchStamped, 'ft/wrench', self.wrenches.append, qos.sensor())
+        p.create_subscription(PoseStamped, 'fr5/tcp_pose', self.poses.append, qos.sensor())
+        self.cmd_pub = p.create_publisher(TwistStamped, 'safety/cmd_twist',
+                                          qos.command(qos.SAFETY_CMD_PERIOD_S))
+        p.create_timer(0.008, self._publish)
+
+    def _publish(self) -> None:
+        if self.twist is None:
+            return
+        msg = TwistStamped()
+        msg.header.frame_id = 'probe'
+        msg.header.stamp = self.probe.get_clock().now().to_msg()
+        v, w = msg.twist.linear, msg.twist.angular
+        v.x, v.y, v.z, w.x, w.y, w.z = self.twist
+        self.cmd_pub.publish(msg)
+
+    def spin(self, cond, timeout_s: float = 3.0) -> bool:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if cond():
+                return True
+            self.ex.spin_once(timeout_sec=0.005)
+        return cond()
+
+    def wait(self, seconds: float) -> None:
+        self.spin(lambda: False, seconds)
+
+    def methods(self) -> list[str]:
+        return [c[0] for c in list(self.ctrl.calls)]
+
+    def call(self, srv_type, name: str, request) -> object:
+        client = self.probe.create_client(srv_type, name)
+        assert client.wait_for_service(timeout_sec=3.0)
+        future = client.call_async(request)
+        assert self.spin(future.done, 5.0)
+        return future.result()
+
+    def servoing(self) -> bool:
+        return self.node.core.active
+
+    def start_servo(self, twist=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)) -> None:
+        self.twist = twist
+        assert self.spin(self.servoing, 5.0), self.node.core.reason
+        n = len(self.node.servo_call_ns)
+        assert self.spin(lambda: len(self.node.servo_call_ns) > n + 1, 1.0)
+
+    def close(self) -> None:
+        self.emu.stop()
+
+
+@pytest.fixture
+def rig(in_process):
+    made = []
+
+    def make(**overrides) -> Rig:
+        made.append(Rig(in_process, **overrides))
+        return made[-1]
+
+    yield make
+    for r in made:
+        r.close()
+
+
+def _subsequence(needle: list[str], hay: list[str]) -> bool:
+    it = iter(hay)
+    return all(any(h == n for h in it) for n in needle)
+
+
+def test_activation_sequence_then_servo(rig) -> None:
+    r = rig()
+    assert r.spin(lambda: r.node.activated, 3.0)
+    assert not r.servoing()                       # no command yet: activated, not servoing
+    calls = list(r.ctrl.calls)
+    names = [c[0] for c in calls]
+    assert names[:len(ACTIVATION)] == ACTIVATION
+    tool = next(c for c in calls if c[0] == 'SetToolCoord')
+    assert list(tool[1][1]) == [0.0, 0.0, 185.0, 0.0, 0.0, 0.0] and len(tool[1]) == 6
+    assert next(c for c in calls if c[0] == 'FT_SetRCS')[1][0] == 0
+    r.start_servo()
+    names = r.methods()
+    assert _subsequence(ACTIVATION + ['ServoMoveStart', 'ServoCart'], names), names[:12]
+    cart = next(c for c in r.ctrl.calls if c[0] == 'ServoCart')
+    assert cart[1][0] == 2 and len(cart[1]) == 9 and cart[1][6] == pytest.approx(0.008)
+    assert r.spin(lambda: bool(r.status) and r.status[-1].servo_active
+                  and r.status[-1].connected and r.status[-1].enabled, 2.0)
+
+
+def test_plus_z_stream_moves_the_tcp_along_the_tool_z(rig) -> None:
+    r = rig()
+    r.start_servo()
+    r.wait(0.1)
+    start = r.node.link.last_state.tcp_pose
+    n0 = len(r.node.servo_call_ns)
+    r.twist = (0.0, 0.0, 0.002, 0.0, 0.0, 0.0)                   # +z 2 mm/s
+    r.wait(1.0)
+    r.twist = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    n = len(r.node.servo_call_ns) - n0
+    r.wait(0.2)
+    end = r.node.link.last_state.tcp_pose
+    # Increments sent: the rate cap ramps 0.008 -> 0.016 mm and back, the rest 0.016 mm each.
+    expected_mm = 0.016 * (n - 1)
+    d = np.subtract(end[:3], start[:3])
+    qx, qy, qz, qw = rpy_deg_to_quaternion(*start[3:])
+    tool_z = np.array([2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw),
+                       1 - 2 * (qx * qx + qy * qy)])
+    along = float(d @ tool_z)
+    assert along == pytest.approx(expected_mm, rel=0.05)
+    assert 1.5 < along < 2.3                        # about 2 mm in 1 s
+    assert np.linalg.norm(d - along * tool_z) < 0.02   # no sideways drift
+    assert np.allclose(end[3:], start[3:], atol=0.01)  # no rotation
+    assert r.poses and r.poses[-1].header.frame_id == 'fr5_base'
+
+
+def test_corrupted_frames_are_counted_and_never_published(rig) -> None:
+    r = rig()
+    assert r.spin(lambda: len(r.joints) > 10, 3.0)
+    for kind in ('checksum', 'truncate', 'garbage'):
+        r.emu.inject.corrupt_frames(5, kind)
+    r.wait(0.4)
+    assert r.node.link.parser.counters.checksum >= 10
+    assert r.node.link.parser.counters.resync_bytes > 0
+    assert r.spin(lambda: r.status and r.status[-1].bad_frames >= 10, 1.0)
+    home = np.radians(HOME_DEG)
+    assert all(np.allclose(j.position, home, atol=1e-3) for j in r.joints)
+    assert all(j.name == ['j1', 'j2', 'j3', 'j4', 'j5', 'j6'] for j in r.joints)
+    assert all(w.header.frame_id == 'probe' for w in r.wrenches)
+
+
+def test_stalled_state_push_stops_servo_and_recovers(rig) -> None:
+    r = rig()
+    r.start_servo()
+    r.emu.inject.stall_state(None)
+    assert r.spin(lambda: not r.servoing(), 1.0)
+    assert r.node.core.reason == 'state_stale'
+    assert r.spin(lambda: r.status and not r.status[-1].connected
+                  and r.status[-1].link_age_s > 0.05 and not r.status[-1].servo_active, 1.0)
+    n = r.methods().count('ServoCart')
+    r.wait(0.3)
+    assert r.methods().count('ServoCart') == n          # nothing sent while stale
+    assert _subsequence(['ServoMoveEnd', 'StopMotion'], r.methods()[-4:])
+    r.emu.inject.resume_state()
+    assert r.spin(r.servoing, 3.0)
+    assert r.spin(lambda: r.status[-1].connected and r.status[-1].servo_active, 1.0)
+
+
+def test_dropped_state_connection_reconnects(rig) -> None:
+    r = rig()
+    r.start_servo()
+    connects = r.node.link.connects
+    r.emu.inject.drop_state_clients()
+    assert r.spin(lambda: r.node.link.connects > connects, 2.0)
+    assert r.spin(r.servoing, 3.0)
+
+
+def test_rpc_timeout_is_reported_and_survived(rig) -> None:
+    r = rig(rpc_timeout_s=0.1)
+    r.start_servo()
+    r.emu.inject.rpc_delay(0.3)
+    assert r.spin(lambda: not r.servoing(), 2.0)
+    assert r.node.core.reason.startswith('rpc: ServoCart: no reply')
+    assert r.spin(lambda: r.status and not r.status[-1].connected, 2.0)
+    assert r.node.rpc.timeouts >= 1
+    r.emu.inject.rpc_delay(0.0)
+    assert r.spin(r.servoing, 5.0)
+    assert r.spin(lambda: r.status[-1].connected, 1.0)
+
+
+def test_estop_stops_servo_and_needs_enable(rig) -> None:
+    r = rig()
+    r.start_servo()
+    r.ctrl.set_estop(True)
+    assert r.spin(lambda: not r.servoing(), 1.0)
+    # Whichever the bridge sees first: the e-stop in a state frame, or ServoCart refused.
+    assert r.node.core.transitions[-1][2] in ('estop', REFUSED)
+    assert r.spin(lambda: r.status and r.status[-1].estop and not r.status[-1].servo_active, 1.0)
+    r.ctrl.set_estop(False)
+    r.wait(0.5)
+    assert not r.servoing()                           # a release alone does not move the arm
+    assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=True)).success
+    assert r.spin(r.servoing, 2.0)
+    assert r.spin(lambda: not r.status[-1].estop and r.status[-1].servo_active, 1.0)
+
+
+def test_fault_stops_servo_and_recovers_when_cleared(rig) -> None:
+    r = rig()
+    r.start_servo()
+    r.ctrl.inject_fault(1, 22)
+    assert r.spin(lambda: not r.servoing(), 1.0)
+    assert r.node.core.transitions[-1][2] in ('controller_fault 1/22', REFUSED)
+    assert r.spin(lambda: r.status and (r.status[-1].main_code, r.status[-1].sub_code)
+                  == (1, 22), 1.0)
+    r.wait(0.3)
+    assert not r.servoing() and r.node.core.reason == 'controller_fault 1/22'
+    # The operator acknowledges: fr5/enable true runs ResetAllError and the activation.
+    assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=True)).success
+    assert r.spin(r.servoing, 2.0)
+    assert r.spin(lambda: r.status[-1].main_code == 0, 1.0)
+    # A fault cleared elsewhere (the pendant) re-activates without the service.
+    r.ctrl.inject_fault(2, 5)
+    assert r.spin(lambda: not r.servoing(), 1.0)
+    with r.ctrl.lock:
+        r.ctrl.ResetAllError()
+    assert r.spin(r.servoing, 3.0)
+
+
+def test_stale_command_stream_trips_the_watchdog(rig) -> None:
+    r = rig()
+    r.start_servo((0.0, 0.0, 0.001, 0.0, 0.0, 0.0))
+    r.wait(0.2)
+    r.twist = None                                   # the supervisor goes silent
+    t0 = time.monotonic()
+    assert r.spin(lambda: not r.servoing(), 1.0)
+    assert time.monotonic() - t0 < 0.2
+    assert r.node.core.transitions[-1][2] == 'cmd_timeout'
+    r.wait(0.1)
+    names = r.methods()
+    last_cart = max(i for i, m in enumerate(names) if m == 'ServoCart')
+    assert _subsequence(['ServoMoveEnd', 'StopMotion'], names[last_cart:])
+    r.twist = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert r.spin(r.servoing, 1.0)                   # fresh commands resume it
+
+
+def test_services_tare_stop_enable(rig) -> None:
+    r = rig()
+    assert r.spin(lambda: r.node.activated, 3.0)
+    assert r.call(Trigger, 'fr5/tare', Trigger.Request()).success
+    zero = [c[1][0] for c in r.ctrl.calls if c[0] == 'FT_SetZero']
+    assert zero == [0, 1]
+    r.start_servo()
+    assert not r.call(Trigger, 'fr5/tare', Trigger.Request()).success   # refused in servo
+    assert r.call(Trigger, 'fr5/stop', Trigger.Request()).success
+    assert not r.servoing() and r.node.core.reason == 'stopped_by_operator'
+    r.wait(0.3)
+    assert not r.servoing()                          # commands keep coming; still stopped
+    assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=False)).success
+    assert r.spin(lambda: r.status and not r.status[-1].enabled, 1.0)
+    assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=True)).success
+    assert r.spin(r.servoing, 2.0)
+
+
+def test_wrench_is_the_packet_ft_in_the_probe_frame(rig) -> None:
+    r = rig()
+    assert r.spin(lambda: len(r.wrenches) > 5, 3.0)
+    st = r.node.link.last_state
+    w = r.wrenches[-1]
+    assert w.header.frame_id == 'probe'
+    assert math.isfinite(w.wrench.force.z)
+    stamp_ns = w.header.stamp.sec * 1_000_000_000 + w.header.stamp.nanosec
+    assert abs(stamp_ns - r.node.get_clock().now().nanoseconds) < 1e9
+    assert st.ft_active in (True, False)
