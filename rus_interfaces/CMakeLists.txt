@@ -28,6 +28,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SafetyState.msg"
   "msg/ForceState.msg"
   "msg/RobotStatus.msg"
+  "msg/SimTruth.msg"
+  "msg/SyringeCommand.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 
