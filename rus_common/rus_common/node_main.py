@@ -30,6 +30,9 @@ def run(name: str, factory: Callable[[], Node], args: list[str] | None = None) -
     except ConfigError as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
         code = EXIT_CONFIG_ERROR
+    except SystemExit as exc:
+        # A node that ends with a verdict (a console, a demo) raises SystemExit in a callback.
+        code = exc.code if isinstance(exc.code, int) else 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:
