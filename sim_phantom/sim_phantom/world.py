@@ -44,6 +44,8 @@ class PhantomMechanics:
     maxwell_tau_s: float        # Maxwell branch relaxation time
     lift_m_per_ml: float        # surface lift per mL in the syringe line
     reference_ml: float         # line volume at which the surface is at its model position
+    lumen_geom: str = ''        # ellipsoid imaged as the lumen ('' = none)
+    lumen_aspect: tuple[float, float, float] = (1.3, 1.0, 0.9)   # radii ratios x : y : z
 
 
 @dataclass(frozen=True)
@@ -69,7 +71,17 @@ class WorldConfig:
 BENCH = PhantomMechanics(joint='pad_z', surface_site='pad_top', maxwell_k_n_per_m=190.0,
                          maxwell_tau_s=2.5, lift_m_per_ml=5.0e-5, reference_ml=0.0)
 PHANTOM = PhantomMechanics(joint='gel_z', surface_site='gel_top', maxwell_k_n_per_m=250.0,
-                           maxwell_tau_s=4.0, lift_m_per_ml=4.0e-5, reference_ml=60.0)
+                           maxwell_tau_s=4.0, lift_m_per_ml=4.0e-5, reference_ml=60.0,
+                           lumen_geom='lumen')
+MIN_LUMEN_ML = 1.0
+
+
+def lumen_radii_m(volume_ml: float, aspect: tuple[float, float, float]) -> np.ndarray:
+    """Ellipsoid radii [m] of a lumen of ``volume_ml`` with fixed radius ratios."""
+    v_m3 = max(volume_ml, MIN_LUMEN_ML) * 1e-6
+    ax, ay, az = aspect
+    c = (v_m3 / (4.0 / 3.0 * math.pi * ax * ay * az)) ** (1.0 / 3.0)
+    return np.array([ax * c, ay * c, az * c])
 MECHANICS = {'force_bench': BENCH, 'bladder_phantom': PHANTOM}
 
 
@@ -105,6 +117,7 @@ class World:
         self._ft_site = m.site('ft_site').id
         self._flange_site = m.site('flange').id
         self._probe_geom = m.geom('probe_face').id
+        self._lumen_geom = m.geom(self.mech.lumen_geom).id if self.mech.lumen_geom else -1
         self._force_adr = m.sensor_adr[m.sensor('ft_force').id]
         self._torque_adr = m.sensor_adr[m.sensor('ft_torque').id]
         self._maxwell_n = 0.0
@@ -157,7 +170,10 @@ class World:
     # --- physics ---------------------------------------------------------------------------------
     def _step_once(self) -> None:
         m, d, mech = self.model, self.data, self.mech
-        lift = mech.lift_m_per_ml * (self.syringe.volume_ml(self.t_ns) - mech.reference_ml)
+        volume = self.syringe.volume_ml(self.t_ns)
+        lift = mech.lift_m_per_ml * (volume - mech.reference_ml)
+        if self._lumen_geom >= 0:
+            m.geom_size[self._lumen_geom] = lumen_radii_m(volume, mech.lumen_aspect)
         m.qpos_spring[self._ph_q] = lift
         compression = lift - d.qpos[self._ph_q]
         decay = math.exp(-DT_S / mech.maxwell_tau_s)
@@ -213,6 +229,13 @@ class World:
             # probe travel past the unloaded surface: the paper's indentation (Fig. 7d)
             'indentation_m': max(0.0, rest_z - float(tcp[2])),
         }
+
+    def lumen(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Lumen centre (world, m) and ellipsoid radii (m), or None in a scene without one."""
+        if self._lumen_geom < 0:
+            return None
+        g = self._lumen_geom
+        return self.data.geom_xpos[g].copy(), self.model.geom_size[g].copy()
 
     def tcp_pose_world(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data

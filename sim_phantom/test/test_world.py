@@ -136,3 +136,27 @@ def test_syringe_schedule_and_errors(tmp_path):
         SyringeSchedule.from_dict({'events': [{'t_s': 0, 'volume_ml': 1, 'duration_s': 0}]})
     with pytest.raises(SyringeError, match='malformed'):
         SyringeSchedule.from_dict({'events': [{'t_s': 0}]})
+
+
+def test_lumen_volume_sets_radii_and_lifts_the_gel():
+    sched = SyringeSchedule.from_dict({'initial_ml': 60.0, 'events': [
+        {'t_s': 0.2, 'volume_ml': 60.0, 'duration_s': 1.0}]})
+    w = World(WorldConfig(scene='bladder_phantom', ft_noise=QUIET, syringe=sched))
+    w.step(0.1)
+    _, r0 = w.lumen()
+    z0 = w.truth()['surface_z_m']
+    assert 4.0 / 3.0 * np.pi * np.prod(r0) * 1e6 == pytest.approx(60.0, rel=1e-6)
+    w.step(2.0)
+    _, r1 = w.lumen()
+    assert 4.0 / 3.0 * np.pi * np.prod(r1) * 1e6 == pytest.approx(120.0, rel=1e-6)
+    assert w.truth()['surface_z_m'] - z0 == pytest.approx(60.0 * 4.0e-5, rel=0.05)
+    assert World(WorldConfig(ft_noise=QUIET)).lumen() is None
+
+
+def test_shipped_schedules_load():
+    from sim_phantom.node import SCENARIO_DIR, resolve_schedule
+    for path in sorted(SCENARIO_DIR.glob('*.yaml')):
+        if path.name == 'force_bench_experiments.yaml':
+            continue
+        s = resolve_schedule(path.name)
+        assert s is not None and s.events, path.name

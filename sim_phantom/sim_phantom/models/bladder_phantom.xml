@@ -26,7 +26,7 @@
             contype="1" conaffinity="1" condim="3" friction="0.2 0.005 0.0001"
             solref="0.004 1" solimp="0.95 0.99 0.001"/>
       <site name="gel_top" pos="0 0 0.03" size="0.003"/>
-      <!-- Lumen centre 32 mm below the gel surface; radii set at run time from the volume. -->
+      <!-- Lumen centre 32 mm below the gel surface; world.py sets its radii from the volume. -->
       <geom name="lumen" type="ellipsoid" size="0.026 0.02 0.018" pos="0 0 -0.002"
             rgba="0.1 0.2 0.6 0.6" contype="0" conaffinity="0" mass="0"/>
     </body>
