@@ -7,9 +7,16 @@ nodes:
   safety_supervisor: {package: safety_supervisor, executable: safety_supervisor, rt_priority: 50}
   force_admittance: {package: force_admittance, executable: force_admittance}
   safety_ramp_demo: {package: safety_supervisor, executable: safety_ramp_demo, params: false}
+  phantom_sim: {package: sim_phantom, executable: phantom_sim}
+  fr5_bridge: {package: fr5_bridge, executable: fr5_bridge}
+  force_console: {package: sim_phantom, executable: force_console, params: false}
 
 stacks:
   # The force envelope: the supervisor and the admittance loop.
   safety: [safety_supervisor, force_admittance]
-  # Main job of the README: the safety stack reacting to a scripted force ramp.
+  # The safety stack reacting to a scripted force ramp (no robot).
   safety_demo: [safety_supervisor, force_admittance, safety_ramp_demo]
+  # The simulated robot on the force bench: world + FR5 emulator, bridge, admittance, supervisor.
+  sim_force: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance]
+  # Main job of the README: sim_force brought into contact, holding F* with a live trace.
+  sim_force_demo: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance, force_console]

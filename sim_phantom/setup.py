@@ -36,6 +36,9 @@ setup(
     entry_points={
         'console_scripts': [
             'fr5_emulator = sim_phantom.fr5_emulator.main:main',
+            'phantom_sim = sim_phantom.node:main',
+            'force_console = sim_phantom.console:main',
+            'force_experiments = sim_phantom.experiments.force_bench:main',
         ],
     },
 )

@@ -1,0 +1,13 @@
+# phantom_sim: the simulated hardware (MuJoCo world + FR5 controller emulator). See
+# sim_phantom/sim_phantom/params.py for every parameter and models/README.md for the numbers.
+phantom_sim:
+  ros__parameters:
+    scene: force_bench            # force_bench | bladder_phantom
+    seed: 0                       # F/T bias and noise of this session
+    syringe_schedule: ''          # scenario YAML (path or a file in sim_phantom/scenarios/)
+    host: 127.0.0.1               # the emulator binds loopback unless told otherwise
+    rpc_port: 20003
+    state_port: 20004
+    cmd_port: 8080
+    state_period_ms: 8
+    truth_rate_hz: 100.0

@@ -1,0 +1,107 @@
+"""phantom_sim: the simulated hardware as one process.
+
+Runs the MuJoCo world in real time (1 kHz physics and F/T), serves the FR5 controller protocol on
+``host`` (XML-RPC ``rpc_port``, state push ``state_port``, text commands ``cmd_port``) backed by
+that world, takes syringe events on ``sim/syringe_cmd`` and publishes simulator ground truth on
+``sim/truth``. Ground truth is for scoring and consoles only: no controller subscribes to ``sim/``.
+The robot is reached only through the emulator's TCP protocol, as on the real arm.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from rclpy.node import Node
+
+from rus_common import qos
+from rus_common.node_main import main_for
+from rus_common.params import ConfigError, declare
+from rus_interfaces.msg import SimTruth, SyringeCommand
+from sim_phantom.fr5_emulator.controller import Fr5Controller
+from sim_phantom.fr5_emulator.server import Fr5Emulator
+from sim_phantom.params import PhantomSimParams
+from sim_phantom.realtime import RealtimeRunner
+from sim_phantom.syringe import SyringeError, SyringeSchedule
+from sim_phantom.world import World, WorldConfig
+
+SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
+
+
+def resolve_schedule(value: str) -> SyringeSchedule | None:
+    """Load a syringe schedule: a path, or a file name in the package's scenarios/ folder."""
+    if not value:
+        return None
+    path = Path(value)
+    if not path.is_file():
+        path = SCENARIO_DIR / value
+    if not path.is_file():
+        raise ConfigError(f"parameter 'syringe_schedule': no such file: {value}")
+    try:
+        return SyringeSchedule.from_yaml(path)
+    except (SyringeError, OSError, ValueError) as exc:
+        raise ConfigError(f"parameter 'syringe_schedule': {path}: {exc}") from exc
+
+
+class PhantomSimNode(Node):
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('phantom_sim', **kwargs)
+        p = self.params = declare(self, PhantomSimParams)
+        self.world = World(WorldConfig(scene=p.scene, seed=p.seed,
+                                       syringe=resolve_schedule(p.syringe_schedule)))
+        self.controller = Fr5Controller(self.world, state_period_ms=p.state_period_ms)
+        self.emulator = Fr5Emulator(self.controller, self.world, host=p.host,
+                                    rpc_port=p.rpc_port, state_port=p.state_port,
+                                    cmd_port=p.cmd_port, own_clock=False)
+        self.runner = RealtimeRunner(self._tick)
+        self._truth_pub = self.create_publisher(SimTruth, 'sim/truth', qos.state_stream())
+        self.create_subscription(SyringeCommand, 'sim/syringe_cmd', self._on_syringe,
+                                 qos.state_stream())
+        self.emulator.start()
+        self.runner.start()
+        self.create_timer(1.0 / p.truth_rate_hz, self._publish_truth)
+        self.get_logger().info(
+            f'scene {p.scene} (seed {p.seed}); FR5 emulator on {p.host}: XML-RPC '
+            f'{self.emulator.rpc_port}, state {self.emulator.state_port}, text '
+            f'{self.emulator.cmd_port}; state push {p.state_period_ms} ms')
+
+    def _tick(self, dt_s: float) -> None:
+        self.emulator.tick(self.world.t_ns, dt_s)
+
+    def _on_syringe(self, msg: SyringeCommand) -> None:
+        if not (math.isfinite(msg.volume_ml) and math.isfinite(msg.duration_s)):
+            self.get_logger().warn('sim/syringe_cmd: non-finite command dropped')
+            return
+        with self.controller.lock:
+            try:
+                self.world.syringe.command(self.world.t_ns, msg.volume_ml, msg.duration_s)
+            except SyringeError as exc:
+                self.get_logger().warn(f'sim/syringe_cmd: {exc}')
+                return
+        self.get_logger().info(f'syringe: {msg.volume_ml:+.1f} mL over {msg.duration_s:g} s')
+
+    def _publish_truth(self) -> None:
+        if self.runner.error is not None:
+            self.get_logger().fatal(f'world stopped: {self.runner.error!r}')
+            raise RuntimeError('world thread failed') from self.runner.error
+        with self.controller.lock:
+            t = self.world.truth()
+        msg = SimTruth(sim_time_ns=t['t_ns'], contact_force_n=t['contact_force_n'],
+                       contact_fz_world_n=t['contact_fz_world_n'],
+                       surface_z_m=t['surface_z_m'], surface_lift_m=t['surface_lift_m'],
+                       indentation_m=t['indentation_m'],
+                       syringe_volume_ml=t['syringe_volume_ml'], tcp_x_m=t['tcp_x_m'],
+                       tcp_y_m=t['tcp_y_m'], tcp_z_m=t['tcp_z_m'],
+                       real_time_factor=self.runner.real_time_factor())
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = 'world'
+        self._truth_pub.publish(msg)
+
+    def destroy_node(self) -> None:
+        self.runner.stop()
+        self.emulator.stop()
+        super().destroy_node()
+
+
+main = main_for('phantom_sim', PhantomSimNode)

@@ -1,0 +1,35 @@
+"""Parameter schema of the phantom_sim node."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rus_common.params import ParameterValueError, param, validate
+from sim_phantom.world import SCENES
+
+
+@dataclass(frozen=True)
+class PhantomSimParams:
+    scene: str = param('force_bench', 'World scene: force_bench or bladder_phantom',
+                       read_only=True)
+    seed: int = param(0, 'Seed of the F/T sensor bias and noise (one calibration session)',
+                      minimum=0, read_only=True)
+    syringe_schedule: str = param('', 'Syringe schedule YAML (scenario data); empty: none',
+                                  read_only=True)
+    host: str = param('127.0.0.1', 'Address the FR5 emulator binds (loopback unless told)',
+                      read_only=True)
+    rpc_port: int = param(20003, 'XML-RPC port', minimum=0, maximum=65535, read_only=True)
+    state_port: int = param(20004, 'Real-time state push port', minimum=0, maximum=65535,
+                            read_only=True)
+    cmd_port: int = param(8080, 'Instant-command text port', minimum=0, maximum=65535,
+                          read_only=True)
+    state_period_ms: int = param(8, 'Initial state push period (clients may change it)',
+                                 unit='ms', minimum=1, maximum=1000, read_only=True)
+    truth_rate_hz: float = param(100.0, 'Rate of sim/truth', unit='Hz', minimum=1.0,
+                                 maximum=1000.0, read_only=True)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if self.scene not in SCENES:
+            raise ParameterValueError('scene', f'unknown scene {self.scene!r} '
+                                      f'(known: {", ".join(sorted(SCENES))})')
