@@ -24,6 +24,7 @@ that someone clears re-activates automatically, as do a recovered link and XML-R
 from __future__ import annotations
 
 import queue
+import sys
 import threading
 import time
 from collections import deque
@@ -55,6 +56,7 @@ ACTIVATION_BACKOFF_MAX_S = 2.0
 HELD_STOPPED = 'stopped_by_operator'
 HELD_DISABLED = 'disabled_by_operator'
 HELD_ESTOP = 'estop_enable_required'
+GIL_SWITCH_INTERVAL_S = 0.0005
 
 
 class Fr5BridgeNode(Node):
@@ -231,16 +233,21 @@ class Fr5BridgeNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         return msg
 
+    def _status_key_now(self) -> tuple:
+        st = self.link.last_state
+        return (self.connected(), self.robot_enabled(), self.core.active,
+                (st.robot_mode, st.main_code, st.sub_code, st.estop) if st else None)
+
     def _publish_status(self, force: bool = False) -> None:
-        msg = self.status()
-        key = (msg.connected, msg.enabled, msg.mode, msg.main_code, msg.sub_code, msg.estop,
-               msg.servo_active)
+        # Called for every state frame: the change test is cheap, the message built only on
+        # a change or for the heartbeat.
+        key = self._status_key_now()
         with self._status_lock:
             if not force and key == self._status_key:
                 return
             self._status_key = key
             try:
-                self._status_pub.publish(msg)
+                self._status_pub.publish(self.status())
             except Exception:  # shutting down: the publisher may already be gone
                 pass
 
@@ -466,4 +473,11 @@ class Fr5BridgeNode(Node):
         super().destroy_node()
 
 
-main = main_for('fr5_bridge', Fr5BridgeNode)
+_main = main_for('fr5_bridge', Fr5BridgeNode)
+
+
+def main(args: list[str] | None = None) -> None:
+    # Three Python threads share the GIL; the servo thread waking at its deadline should not
+    # wait out the default 5 ms switch interval behind the reader or the executor.
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    _main(args)
