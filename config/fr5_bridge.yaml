@@ -26,4 +26,6 @@ fr5_bridge:
     status_rate_hz: 10.0
     probe_frame: probe
     base_frame: fr5_base
+    tare_at_start: true              # FT_SetZero in the first activation (probe free of contact);
+                                     # no ft/wrench before it
     auto_enable: true                # activate at start, after link loss or a cleared fault

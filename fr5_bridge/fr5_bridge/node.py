@@ -51,6 +51,7 @@ JOINT_NAMES = ['j1', 'j2', 'j3', 'j4', 'j5', 'j6']
 SERVO_CART_MODE_TOOL_INCREMENT = 2
 FAULT_ARG_COUNT = -502            # XML-RPC fault: wrong argument count/format
 TARE_SETTLE_S = 0.1               # between FT_SetZero(0) and FT_SetZero(1)
+NOT_TARED = 2 ** 62               # _wrench_from_ns before the start-up tare
 ACTIVATION_BACKOFF_MIN_S = 0.2
 ACTIVATION_BACKOFF_MAX_S = 2.0
 HELD_STOPPED = 'stopped_by_operator'
@@ -87,6 +88,8 @@ class Fr5BridgeNode(Node):
         self.tick_errors = 0
         self.overruns = 0
         self.wrenches_published = 0
+        # ft/wrench is published for frames received from here on (after the start-up tare)
+        self._wrench_from_ns = NOT_TARED if self.params.tare_at_start else 0
         self.servo_call_ns: deque[int] = deque(maxlen=100_000)   # monotonic start of ServoCart
         self.wrench_latency_ns: deque[int] = deque(maxlen=100_000)   # receive -> publish done
 
@@ -181,15 +184,18 @@ class Fr5BridgeNode(Node):
         now = self.get_clock().now()
         stamp = Time(nanoseconds=now.nanoseconds - (time.monotonic_ns() - t_recv_ns),
                      clock_type=now.clock_type).to_msg()
-        w = WrenchStamped()
-        w.header.stamp = stamp
-        w.header.frame_id = self.params.probe_frame
-        f = state.ft
-        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f[0], f[1], f[2]
-        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = f[3], f[4], f[5]
-        self._wrench_pub.publish(w)
-        self.wrenches_published += 1
-        self.wrench_latency_ns.append(time.monotonic_ns() - t_recv_ns)
+        # Before the start-up tare (and for frames sampled before it) no wrench: it would show
+        # the probe's weight as contact force. The supervisor waits for the first one.
+        if t_recv_ns >= self._wrench_from_ns:
+            w = WrenchStamped()
+            w.header.stamp = stamp
+            w.header.frame_id = self.params.probe_frame
+            f = state.ft
+            w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f[0], f[1], f[2]
+            w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = f[3], f[4], f[5]
+            self._wrench_pub.publish(w)
+            self.wrenches_published += 1
+            self.wrench_latency_ns.append(time.monotonic_ns() - t_recv_ns)
 
         js = JointState()
         js.header.stamp = stamp
@@ -385,6 +391,12 @@ class Fr5BridgeNode(Node):
             self.rpc.command('SetRobotRealtimeStateSamplePeriod', p.state_period_ms)
             self.rpc.command('StopMotion')
             self.rpc.command('ServoMoveEnd')
+            if self._wrench_from_ns == NOT_TARED:
+                self._tare_rpc()
+                # frames already on the wire were sampled before the tare
+                self._wrench_from_ns = (time.monotonic_ns()
+                                        + 2 * p.state_period_ms * 1_000_000)
+                self._log.info('F/T tared in the working pose (tare_at_start)')
         except RpcError as exc:
             self._rpc_error(exc)
             text = f'activation failed at {exc}'
@@ -452,13 +464,16 @@ class Fr5BridgeNode(Node):
             # Taring in contact would make the pressing force read zero.
             return False, 'refused while servoing: stop (fr5/stop) and lift the probe first'
         try:
-            self.rpc.command('FT_SetZero', 0)
-            time.sleep(TARE_SETTLE_S)
-            self.rpc.command('FT_SetZero', 1)
+            self._tare_rpc()
         except RpcError as exc:
             self._rpc_error(exc)
             return False, str(exc)
         return True, 'F/T sensor tared'
+
+    def _tare_rpc(self) -> None:
+        self.rpc.command('FT_SetZero', 0)
+        time.sleep(TARE_SETTLE_S)
+        self.rpc.command('FT_SetZero', 1)
 
     # ================================================================== shutdown
     def destroy_node(self) -> None:

@@ -76,6 +76,9 @@ class BridgeParams:
                              read_only=True)
     base_frame: str = param('fr5_base', 'Frame of fr5/tcp_pose (the robot base)',
                             read_only=True)
+    tare_at_start: bool = param(True, 'Working-pose tare (FT_SetZero) in the first activation, '
+                                'before any ft/wrench is published; the probe must be free of '
+                                'contact at start-up', read_only=True)
     auto_enable: bool = param(True, 'Run the activation sequence at start and after a link loss '
                               'or a cleared fault; false: only fr5/enable activates',
                               read_only=True)

@@ -33,8 +33,8 @@ REFUSED = 'rpc: ServoCart: returned error code 14'
 class Rig:
     """Emulator + bridge + a probe node that publishes ``twist`` (None: nothing) every 8 ms."""
 
-    def __init__(self, in_process, **overrides) -> None:
-        self.arm = KinematicArm(q0_deg=HOME_DEG, ft_model=None)
+    def __init__(self, in_process, ft_model=None, **overrides) -> None:
+        self.arm = KinematicArm(q0_deg=HOME_DEG, ft_model=ft_model)
         self.ctrl = Fr5Controller(self.arm, state_period_ms=8)
         self.emu = emulator.Fr5Emulator(self.ctrl, self.arm, host='127.0.0.1', rpc_port=0,
                                         state_port=0, cmd_port=0, own_clock=True)
@@ -106,8 +106,8 @@ class Rig:
 def rig(in_process):
     made = []
 
-    def make(**overrides) -> Rig:
-        made.append(Rig(in_process, **overrides))
+    def make(ft_model=None, **overrides) -> Rig:
+        made.append(Rig(in_process, ft_model, **overrides))
         return made[-1]
 
     yield make
@@ -279,7 +279,7 @@ def test_services_tare_stop_enable(rig) -> None:
     assert r.spin(lambda: r.node.activated, 3.0)
     assert r.call(Trigger, 'fr5/tare', Trigger.Request()).success
     zero = [c[1][0] for c in r.ctrl.calls if c[0] == 'FT_SetZero']
-    assert zero == [0, 1]
+    assert zero == [0, 1, 0, 1]                      # the start-up tare, then the service's
     r.start_servo()
     assert not r.call(Trigger, 'fr5/tare', Trigger.Request()).success   # refused in servo
     assert r.call(Trigger, 'fr5/stop', Trigger.Request()).success
@@ -302,3 +302,19 @@ def test_wrench_is_the_packet_ft_in_the_probe_frame(rig) -> None:
     stamp_ns = w.header.stamp.sec * 1_000_000_000 + w.header.stamp.nanosec
     assert abs(stamp_ns - r.node.get_clock().now().nanoseconds) < 1e9
     assert st.ft_active in (True, False)
+
+
+PROBE_WEIGHT = (0.0, 0.0, -2.94, 0.0, 0.0, 0.0)   # raw reading of a hanging 0.3 kg probe
+
+
+@pytest.mark.parametrize('tare_at_start', [True, False])
+def test_start_up_tare_comes_before_the_first_wrench(rig, tare_at_start) -> None:
+    r = rig(ft_model=lambda _flange: np.array(PROBE_WEIGHT), tare_at_start=tare_at_start)
+    assert r.spin(lambda: r.node.activated and len(r.wrenches) > 20, 3.0)
+    heaviest = max(abs(w.wrench.force.z) for w in r.wrenches)
+    if tare_at_start:
+        assert heaviest < 1e-6          # never the probe's weight as contact force
+        assert [c[1][0] for c in r.ctrl.calls if c[0] == 'FT_SetZero'] == [0, 1]
+    else:
+        assert heaviest == pytest.approx(2.94)
+        assert not [c for c in r.ctrl.calls if c[0] == 'FT_SetZero']
