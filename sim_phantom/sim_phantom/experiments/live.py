@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -111,16 +112,41 @@ class _Driver(Node):
             self.rec.truth_force_n.append(msg.contact_force_n)
 
 
+def free_tcp_ports(n: int) -> list[int]:
+    """``n`` distinct loopback TCP ports that are free now (so parallel runs never collide)."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket()
+            s.bind(('127.0.0.1', 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
 class LiveBench:
-    """One session: the sim_force stack with a world seed, and the recording driver."""
+    """One session: the sim_force stack with a world seed, and the recording driver.
+
+    The emulator's ports are picked free at start (``fixed_ports=False``), so experiments and
+    tests can run beside a demo or another run on the same machine.
+    """
 
     def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8,
-                 syringe_schedule: str = '', extra_params: tuple[str, ...] = ()) -> None:
+                 syringe_schedule: str = '', extra_params: tuple[str, ...] = (),
+                 fixed_ports: bool = False) -> None:
         self.seed = seed
         self.log_dir = Path(log_dir)
         self.args = ['--stack', 'sim_force', '-p', f'phantom_sim:seed:={seed}',
                      '-p', f'fr5_bridge:state_period_ms:={state_period_ms}',
                      '--log-dir', str(self.log_dir)]
+        if not fixed_ports:
+            rpc, state, cmd = free_tcp_ports(3)
+            self.args += ['-p', f'phantom_sim:rpc_port:={rpc}', '-p',
+                          f'phantom_sim:state_port:={state}', '-p', f'phantom_sim:cmd_port:={cmd}',
+                          '-p', f'fr5_bridge:rpc_port:={rpc}', '-p',
+                          f'fr5_bridge:state_port:={state}']
         if syringe_schedule:
             self.args += ['-p', f'phantom_sim:syringe_schedule:={syringe_schedule}']
         for p in extra_params:
