@@ -150,7 +150,10 @@ class Fr5Controller:
     ``state_period_ms`` is the 20004 push period; ``clock_ns`` only stamps ``calls``.
     """
 
-    IN_POSITION_TOL_DEG = 0.05
+    # In position: no segment left and every joint within IN_POSITION_TOL_DEG of the target, or
+    # (a physical arm with a steady-state error) every joint slower than SETTLED_SPEED_DEG_S.
+    IN_POSITION_TOL_DEG = 0.001
+    SETTLED_SPEED_DEG_S = 0.01
     MOVEJ_EXTRA_WAIT_S = 5.0
 
     def __init__(self, arm: ArmBackend, kinematics: Fr5Kinematics | None = None, *,
@@ -196,6 +199,7 @@ class Fr5Controller:
         self._com_lost_since: dict[int, int | None] = {0: None, 3: None}
 
         self._last_tick_ns: int | None = None
+        self._seg_ended_ns: int | None = None
         self._prev_qd = np.zeros(6)
         self._qdd = np.zeros(6)
 
@@ -225,6 +229,12 @@ class Fr5Controller:
         return sorted(_RPC_METHODS)
 
     # ------------------------------------------------------------------ helpers
+    @property
+    def joint_target_deg(self) -> np.ndarray:
+        """The joint target handed to the arm at the last tick (deg)."""
+        with self.lock:
+            return self._target.copy()
+
     @property
     def faulted(self) -> bool:
         return self.main_code != 0 or self.sub_code != 0
@@ -300,7 +310,14 @@ class Fr5Controller:
                 self._qdd = (qd - self._prev_qd) / dt_s
             self._prev_qd = qd
             err = np.max(np.abs(self._measured() - self._target))
-            self.motion_done = int(self._seg is None and err < self.IN_POSITION_TOL_DEG)
+            settled = err < self.IN_POSITION_TOL_DEG or (
+                np.max(np.abs(qd)) < self.SETTLED_SPEED_DEG_S and self._seg_ended_ns is not None
+                and t_ns - self._seg_ended_ns > 20_000_000)
+            if self._seg is not None:
+                self._seg_ended_ns = None
+            elif self._seg_ended_ns is None:
+                self._seg_ended_ns = t_ns
+            self.motion_done = int(self._seg is None and settled)
             self._check_com_loss(t_ns)
             self._cond.notify_all()
 

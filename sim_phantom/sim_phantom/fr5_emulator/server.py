@@ -6,8 +6,9 @@ Emulates the FR5 controller's network face (reference §1.2-§1.4):
   (wrong argument count/format).
 - 20004: every connected client gets one state frame per ``controller.state_period_ms``, each
   written with a single ``sendall`` (TCP_NODELAY). Each client has its own sender thread and a
-  one-frame slot, so a slow client skips frames (its ``frame_cnt`` jumps) instead of blocking
-  anyone; a client that cannot take a frame for 2 s is dropped. ``frame_cnt`` is one counter
+  short queue (``STATE_CLIENT_QUEUE`` frames, oldest dropped), so a slow client skips frames
+  (its ``frame_cnt`` jumps) instead of blocking anyone; a client that cannot take a frame for
+  2 s is dropped. ``frame_cnt`` is one counter
   over all frames produced. Frames are read-only for the client (anything it sends is ignored).
 - 8080: the "instant command" text channel ``/f/bIII cnt III id III len III content III/b/f``.
   102 (STOP) stops motion, 689/690 are ServoMoveStart/ServoMoveEnd, 103/104 (PAUSE/RESUME) are
@@ -31,6 +32,7 @@ import struct
 import threading
 import time
 import xmlrpc.client
+from collections import deque
 from typing import Any
 from xmlrpc.server import SimpleXMLRPCRequestHandler, SimpleXMLRPCServer
 
@@ -40,6 +42,7 @@ from .state_packet import StatePacker
 
 LOG = logging.getLogger('fr5_emulator')
 STATE_CLIENT_SEND_TIMEOUT_S = 2.0
+STATE_CLIENT_QUEUE = 32
 _CORRUPTIONS = ('checksum', 'truncate', 'garbage')
 
 
@@ -155,20 +158,20 @@ class _RpcServer(socketserver.ThreadingMixIn, SimpleXMLRPCServer):
 
 
 class _StateClient:
-    """One 20004 connection: a one-frame slot and a sender thread."""
+    """One 20004 connection: a short frame queue and a sender thread."""
 
     def __init__(self, sock: socket.socket, emu: Fr5Emulator) -> None:
         self.sock = sock
         self._emu = emu
         self._cond = threading.Condition()
-        self._frame: bytes | None = None
+        self._frames: deque[bytes] = deque(maxlen=STATE_CLIENT_QUEUE)
         self.closed = False
         self.frames_sent = 0
         self.thread = threading.Thread(target=self._run, name='fr5-state-client', daemon=True)
 
     def offer(self, frame: bytes) -> None:
         with self._cond:
-            self._frame = frame
+            self._frames.append(frame)
             self._cond.notify()
 
     def close(self) -> None:
@@ -186,11 +189,11 @@ class _StateClient:
         try:
             while True:
                 with self._cond:
-                    while self._frame is None and not self.closed:
+                    while not self._frames and not self.closed:
                         self._cond.wait()
                     if self.closed:
                         return
-                    frame, self._frame = self._frame, None
+                    frame = self._frames.popleft()
                 self.sock.sendall(frame)
                 self.frames_sent += 1
         except OSError:
