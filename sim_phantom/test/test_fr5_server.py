@@ -208,8 +208,8 @@ def test_servo_cart_tool_increments_move_the_tcp_along_tool_axes(emu, rpc):
         time.sleep(0.008)
     assert wait_for(lambda: rpc.GetRobotMotionDone() == [0, 1])
     end = np.array(rpc.GetActualTCPPose(0)[1:])
-    # At home the tool frame is x→-x... : R = Rz(90)·Rx(180): tool x = base y, y = base x,
-    # z = base -z.
+    # At home the tool (flange) orientation is Rz(90)·Rx(180): tool x = base +y,
+    # tool y = base +x, tool z = base -z.
     np.testing.assert_allclose(end[:3] - start[:3], [5.0, 10.0, -20.0], atol=0.01)
     np.testing.assert_allclose(end[3:], start[3:], atol=1e-3)
     assert rpc.ServoMoveEnd() == 0

@@ -51,7 +51,13 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .arm import ArmBackend
-from .kinematics import JOINT_LIMITS_DEG, Fr5Kinematics, matrix_to_pose, pose_to_matrix
+from .kinematics import (
+    JOINT_LIMITS_DEG,
+    Fr5Kinematics,
+    matrix_to_pose,
+    pose_to_matrix,
+    rigid_inverse,
+)
 from .state_packet import StateSnapshot
 
 # Return codes (CPP robot_error.h).
@@ -99,6 +105,11 @@ def rpc(*arities: int) -> Callable:
         return fn
 
     return mark
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _int(v: Any) -> int:
@@ -278,16 +289,17 @@ class Fr5Controller:
         out[:3, 3] = ref_T[:3, 3] + d_T[:3, 3]
         return out
 
-    def _ft_data(self, raw: np.ndarray) -> np.ndarray:
+    def _ft_data(self, raw: np.ndarray, tcp_T_base: np.ndarray | None = None) -> np.ndarray:
         """(raw - zero) from the sensor frame to the RCS frame, torques about the TCP."""
         w = raw - self.ft_zero
-        sensor_T_tcp = np.linalg.inv(self._tool_T_flange) @ self.arm.ft_sensor_T_flange()
+        sensor_T_tcp = rigid_inverse(self._tool_T_flange) @ self.arm.ft_sensor_T_flange()
         rot, p = sensor_T_tcp[:3, :3], sensor_T_tcp[:3, 3]
         f = rot @ w[:3]
-        m = rot @ w[3:] + np.cross(p, f)
+        m = rot @ w[3:] + _cross(p, f)
         if self.ft_rcs == 1:
-            tcp_rot = self.kin.fk_tcp(self._measured(), self._tool_T_flange)[:3, :3]
-            f, m = tcp_rot @ f, tcp_rot @ m
+            if tcp_T_base is None:
+                tcp_T_base = self.kin.fk_tcp(self._measured(), self._tool_T_flange)
+            f, m = tcp_T_base[:3, :3] @ f, tcp_T_base[:3, :3] @ m
         return np.concatenate([f, m])
 
     def _tcp_pose(self, q: np.ndarray) -> list[float]:
@@ -383,7 +395,7 @@ class Fr5Controller:
             twist = jac @ np.deg2rad(qd)
             tcp_speed = np.concatenate([twist[:3] * 1e3, np.rad2deg(twist[3:])])
             raw = np.asarray(self.arm.ft_raw(), dtype=float) if self.ft_active else np.zeros(6)
-            data = self._ft_data(raw) if self.ft_active else np.zeros(6)
+            data = self._ft_data(raw, tcp) if self.ft_active else np.zeros(6)
             moving = self._seg is not None or not self.motion_done
             return StateSnapshot(
                 joints_deg=q, tcp_pose=np.array(matrix_to_pose(tcp)),

@@ -19,6 +19,7 @@ nearest to the seed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -100,19 +101,28 @@ def matrix_to_pose(t: np.ndarray) -> list[float]:
 
     Angles lie in (-180, 180]; ry in [-90, 90]. At ry = ±90° (gimbal lock) rx is set to 0.
     """
-    r = np.asarray(t, dtype=float)[:3, :3]
-    sy = -r[2, 0]
-    ry = np.arcsin(np.clip(sy, -1.0, 1.0))
+    m = np.asarray(t, dtype=float).tolist()
+    sy = -m[2][0]
+    ry = math.asin(min(max(sy, -1.0), 1.0))
     if abs(sy) < 1.0 - 1e-12:
-        rx = np.arctan2(r[2, 1], r[2, 2])
-        rz = np.arctan2(r[1, 0], r[0, 0])
+        rx = math.atan2(m[2][1], m[2][2])
+        rz = math.atan2(m[1][0], m[0][0])
     else:
         rx = 0.0
-        rz = np.arctan2(-r[0, 1], r[1, 1])
-    out = [float(v) * 1e3 for v in np.asarray(t, dtype=float)[:3, 3]]
+        rz = math.atan2(-m[0][1], m[1][1])
+    out = [m[0][3] * 1e3, m[1][3] * 1e3, m[2][3] * 1e3]
     for ang in (rx, ry, rz):
-        deg = float(np.rad2deg(ang))
+        deg = math.degrees(ang)
         out.append(180.0 if deg <= -180.0 + 1e-9 else deg)
+    return out
+
+
+def rigid_inverse(t: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid 4x4 transform."""
+    out = np.eye(4)
+    rt = t[:3, :3].T
+    out[:3, :3] = rt
+    out[:3, 3] = -rt @ t[:3, 3]
     return out
 
 

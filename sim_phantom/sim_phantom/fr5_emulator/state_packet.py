@@ -75,6 +75,10 @@ FIELDS: tuple[tuple[str, str], ...] = (
 FORMAT = '<' + ''.join(code for _, code in FIELDS)
 
 
+def _count(code: str) -> int:
+    return int(code[:-1]) if len(code) > 1 else 1
+
+
 def _offsets() -> dict[str, int]:
     out, pos = {}, 0
     for name, code in FIELDS:
@@ -160,8 +164,9 @@ def snapshot_values(s: StateSnapshot) -> dict[str, object]:
     }
 
 
-def _count(code: str) -> int:
-    return int(code[:-1]) if len(code) > 1 else 1
+_STRUCTS: Mapping[str, tuple[int, struct.Struct, int]] = {
+    name: (OFFSETS[name], struct.Struct('<' + code), _count(code)) for name, code in FIELDS
+}
 
 
 def pack_frame(values: Mapping[str, object], frame_cnt: int,
@@ -169,33 +174,21 @@ def pack_frame(values: Mapping[str, object], frame_cnt: int,
     """One frame of ``frame_size`` bytes from field values (missing fields are zero)."""
     if frame_size not in FRAME_SIZES:
         raise ValueError(f'frame_size {frame_size} not one of {sorted(FRAME_SIZES)}')
-    last = FRAME_SIZES[frame_size]
-    flat: list[object] = []
-    fmt = '<'
-    for name, code in FIELDS[:-1]:
-        n = _count(code)
-        if name == 'frame_head':
-            v: object = HEADER
-        elif name == 'frame_cnt':
-            v = frame_cnt & 0xFF
-        elif name == 'data_len':
-            v = frame_size - 7
-        else:
-            v = values.get(name, 0)
+    end = frame_size - 2
+    buf = bytearray(end)
+    struct.pack_into('<HBH', buf, 0, HEADER, frame_cnt & 0xFF, frame_size - 7)
+    for name, v in values.items():
+        off, st, n = _STRUCTS[name]
+        if off + st.size > end:
+            continue  # not in this (older) layout
         if n == 1:
-            flat.append(v if code[-1] in 'df' else int(v))  # type: ignore[arg-type]
+            st.pack_into(buf, off, v if st.format[-1] in 'df' else int(v))  # type: ignore
         else:
-            seq = list(np.asarray(v, dtype=float).reshape(-1)) if not np.isscalar(v) \
-                else [v] * n
+            seq = np.asarray(v, dtype=float).reshape(-1).tolist()
             if len(seq) != n:
                 raise ValueError(f'field {name} needs {n} values, got {len(seq)}')
-            flat.extend(float(x) if code[-1] in 'df' else int(x) for x in seq)
-        fmt += code
-        if name == last:
-            break
-    body = struct.pack(fmt, *flat)
-    assert len(body) == frame_size - 2
-    return body + struct.pack('<H', checksum(body))
+            st.pack_into(buf, off, *(seq if st.format[-1] in 'df' else map(int, seq)))
+    return bytes(buf) + struct.pack('<H', checksum(buf))
 
 
 def unpack_frame(buf: bytes) -> dict[str, object]:
