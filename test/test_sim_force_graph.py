@@ -30,6 +30,7 @@ def port_overrides() -> list[str]:
             '-p', f'fr5_bridge:state_port:={state}']
 
 
+@pytest.mark.timeout(300)
 def test_main_job_brings_probe_into_contact_and_holds_3n(start_stack):
     stack = start_stack('--stack', 'sim_force_demo', '--until', 'force_console',
                         '-p', 'force_console:hold_s:=5.0', '-p', 'force_console:timeout_s:=150.0',
@@ -53,6 +54,7 @@ def read_csv(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+@pytest.mark.timeout(900)
 def test_force_experiments_short(tmp_path):
     out = tmp_path / 'results'
     t0 = time.monotonic()

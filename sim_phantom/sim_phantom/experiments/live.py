@@ -37,6 +37,15 @@ ROOT = Path(__file__).resolve().parents[3]
 RUNNER = ROOT / 'scripts' / 'run_nodes'
 
 
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the experiment process dies (Linux), so a
+    killed experiment never leaves a stack running (run_nodes then stops its nodes)."""
+    if sys.platform.startswith('linux'):
+        import ctypes
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 class BenchError(RuntimeError):
     """The live stack did not come up or did not do what an experiment needs."""
 
@@ -163,7 +172,8 @@ class LiveBench:
         self.proc = subprocess.Popen([sys.executable, str(RUNNER), *self.args],
                                      stdin=subprocess.DEVNULL,
                                      stdout=open(self.log_dir / 'run_nodes.out', 'w'),
-                                     stderr=subprocess.STDOUT, env=dict(os.environ))
+                                     stderr=subprocess.STDOUT, env=dict(os.environ),
+                                     preexec_fn=_die_with_parent)
         self.context = Context()
         rclpy.init(context=self.context)
         self.driver = _Driver(self.context)
