@@ -1,0 +1,18 @@
+# The simulated stack in a container: Python 3.11 (the ROS 2 Jazzy PyPI wheels need it), cmake and
+# a C++ compiler for rus_interfaces, then the project's own scripts/setup.
+#   docker build -f docker/Dockerfile -t rus-stack .
+#   docker run --rm rus-stack                      # the main job (scripts/demo)
+#   docker run --rm rus-stack scripts/test         # every check
+# For a real FR5 on the lab network, run with --network host and the bridge on backend:=fr5.
+FROM python:3.11-slim-bookworm
+
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends cmake g++ make \
+    && rm -rf /var/lib/apt/lists/*
+
+WORKDIR /rus
+COPY . /rus
+RUN PYTHON=python3.11 scripts/setup
+
+ENV ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+CMD ["scripts/demo"]
