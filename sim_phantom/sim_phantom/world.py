@@ -69,7 +69,7 @@ class WorldConfig:
 
 
 BENCH = PhantomMechanics(joint='pad_z', surface_site='pad_top', maxwell_k_n_per_m=190.0,
-                         maxwell_tau_s=2.5, lift_m_per_ml=5.0e-5, reference_ml=0.0)
+                         maxwell_tau_s=1.5, lift_m_per_ml=4.0e-5, reference_ml=0.0)
 PHANTOM = PhantomMechanics(joint='gel_z', surface_site='gel_top', maxwell_k_n_per_m=250.0,
                            maxwell_tau_s=4.0, lift_m_per_ml=4.0e-5, reference_ml=60.0,
                            lumen_geom='lumen')

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sim_phantom.syringe import Syringe, SyringeError, SyringeSchedule
-from sim_phantom.world import SCENES, FtNoise, World, WorldConfig, WorldError
+from sim_phantom.world import BENCH, SCENES, FtNoise, World, WorldConfig, WorldError
 
 QUIET = FtNoise(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
@@ -116,7 +116,7 @@ def test_syringe_lifts_the_bench_surface():
     w.step(3.0)
     t = w.truth()
     assert t['syringe_volume_ml'] == pytest.approx(40.0)
-    assert t['surface_z_m'] - z0 == pytest.approx(40.0 * 5.0e-5, rel=0.02)
+    assert t['surface_z_m'] - z0 == pytest.approx(40.0 * BENCH.lift_m_per_ml, rel=0.02)
 
 
 def test_syringe_schedule_and_errors(tmp_path):
