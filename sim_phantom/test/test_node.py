@@ -1,0 +1,59 @@
+"""phantom_sim in-process: the world runs in real time behind the emulator's sockets, syringe
+commands move the surface, sim/truth reports it; bad configuration names the parameter."""
+
+from __future__ import annotations
+
+import xmlrpc.client
+
+import pytest
+from rclpy.parameter import Parameter
+
+from rus_common import qos
+from rus_common.params import ConfigError
+from rus_interfaces.msg import SimTruth, SyringeCommand
+from sim_phantom.node import PhantomSimNode
+
+
+def make(**overrides) -> PhantomSimNode:
+    params = {'rpc_port': 0, 'state_port': 0, 'cmd_port': 0, **overrides}
+    return PhantomSimNode(parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+
+
+def test_world_runs_serves_the_protocol_and_takes_syringe_commands(in_process, spin):
+    node, probe, ex = in_process(make)
+    truths: list[SimTruth] = []
+    probe.create_subscription(SimTruth, 'sim/truth', truths.append, qos.state_stream())
+    pub = probe.create_publisher(SyringeCommand, 'sim/syringe_cmd', qos.state_stream())
+    assert spin(ex, lambda: len(truths) > 20, 5.0)
+    first = truths[-1]
+    assert first.header.frame_id == 'world' and first.contact_force_n == 0.0
+    assert first.sim_time_ns > 0
+    # the emulator answers over a real socket, from the world's joints
+    rpc = xmlrpc.client.ServerProxy(f'http://127.0.0.1:{node.emulator.rpc_port}')
+    err, *tcp = rpc.GetActualTCPPose(1)
+    assert err == 0 and tcp[2] == pytest.approx(292.0, abs=0.5)     # probe TCP at home, mm
+    assert spin(ex, lambda: pub.get_subscription_count() > 0, 5.0)
+    pub.publish(SyringeCommand(volume_ml=20.0, duration_s=0.2))
+    assert spin(ex, lambda: truths[-1].syringe_volume_ml == pytest.approx(20.0), 5.0)
+    lift = truths[-1].surface_lift_m
+    assert lift == pytest.approx(20.0 * 4.0e-5)
+    assert spin(ex, lambda: truths[-1].surface_z_m - first.surface_z_m > 0.9 * lift, 5.0)
+    rtf = [t.real_time_factor for t in truths[-20:]]
+    assert all(0.5 < r < 1.5 for r in rtf), rtf        # real time, not a burst
+
+
+@pytest.mark.parametrize(('overrides', 'name'), [
+    ({'scene': 'moon'}, 'scene'),
+    ({'syringe_schedule': 'no_such.yaml'}, 'syringe_schedule'),
+    ({'state_period_ms': 0}, 'state_period_ms'),
+])
+def test_bad_configuration_names_the_parameter(rclpy_context, overrides, name):
+    with pytest.raises(ConfigError, match=f"parameter '{name}'"):
+        make(**overrides)
+
+
+def test_bad_syringe_file_names_the_parameter(rclpy_context, tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('syringe:\n  events:\n    - {t_s: 1.0}\n')
+    with pytest.raises(ConfigError, match="parameter 'syringe_schedule'.*malformed"):
+        make(syringe_schedule=str(bad))
