@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 
 import pytest
@@ -74,10 +75,15 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
     assert states[0][1:] == (SafetyState.FAULT, 'waiting_for_wrench')
 
     t0[0] = time.monotonic()
-    next_wrench = next_dimc = 0.0
-    frozen = thawed = False
     admittance = stack.pids['force_admittance']
-    try:
+    frozen = threading.Event()
+
+    def drive() -> None:
+        # The stand-in bridge and DIMC publish from their own thread, as the real bridge does
+        # from its state reader: the test's executor can then fall behind on its subscriptions
+        # without starving the wrench stream.
+        next_wrench = next_dimc = 0.0
+        thawed = False
         while (t := now()) < END_S:
             if t >= next_wrench:
                 msg = WrenchStamped()
@@ -93,15 +99,22 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
                     msg.twist.angular.y = WY
                     dimc.publish(msg)
                 next_dimc += 0.1                          # 10 Hz
-            if t >= FREEZE[0] and not frozen:
+            if t >= FREEZE[0] and not frozen.is_set():
                 os.kill(admittance, signal.SIGSTOP)
-                frozen = True
+                frozen.set()
             if t >= FREEZE[1] and not thawed:
                 os.kill(admittance, signal.SIGCONT)
                 thawed = True
-            ex.spin_once(timeout_sec=0.001)
+            time.sleep(max(0.0, min(next_wrench, next_dimc) - now()))
+
+    driver = threading.Thread(target=drive, daemon=True)
+    driver.start()
+    try:
+        while driver.is_alive():
+            ex.spin_once(timeout_sec=0.005)
     finally:
-        if frozen and not thawed:
+        driver.join()
+        if frozen.is_set():
             os.kill(admittance, signal.SIGCONT)
 
     assert len(cmds) > 0.8 * 125 * END_S, 'supervisor output rate'

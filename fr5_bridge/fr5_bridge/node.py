@@ -18,9 +18,9 @@ Mode(0), RobotEnable(1), SetToolCoord (the probe TCP), FT_SetRCS(0) (F/T in the 
 SetRobotRealtimeStateSamplePeriod, StopMotion, ServoMoveEnd, and in the first activation the
 working-pose tare (``tare_at_start``: FT_SetZero(0) then (1), probe free of contact; no
 ``ft/wrench`` before it). ServoMoveStart follows when the watchdog first lets servoing begin.
-An e-stop, ``fr5/stop`` and ``fr5/enable false`` hold the
-bridge until ``fr5/enable true`` (releasing the e-stop is not consent to move); a controller fault
-that someone clears re-activates automatically, as do a recovered link and XML-RPC.
+An e-stop, ``fr5/stop`` and ``fr5/enable false`` hold the bridge until ``fr5/enable true``
+(releasing the e-stop is not consent to move); a controller fault that someone clears
+re-activates automatically, as do a recovered link and XML-RPC.
 """
 
 from __future__ import annotations

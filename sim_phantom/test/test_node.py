@@ -31,7 +31,7 @@ def test_world_runs_serves_the_protocol_and_takes_syringe_commands(in_process, s
     # the emulator answers over a real socket, from the world's joints
     rpc = xmlrpc.client.ServerProxy(f'http://127.0.0.1:{node.emulator.rpc_port}')
     err, *tcp = rpc.GetActualTCPPose(1)
-    assert err == 0 and tcp[2] == pytest.approx(292.0, abs=0.5)     # probe TCP at home, mm
+    assert err == 0 and tcp[2] == pytest.approx(477.0, abs=0.5)     # tool 0 = flange at home
     assert spin(ex, lambda: pub.get_subscription_count() > 0, 5.0)
     pub.publish(SyringeCommand(volume_ml=20.0, duration_s=0.2))
     assert spin(ex, lambda: truths[-1].syringe_volume_ml == pytest.approx(20.0), 5.0)
