@@ -8,7 +8,6 @@ barrel (``capacity_ml``, 500 mL as on the bench): the volume is clipped to 0..ca
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -97,7 +96,3 @@ class Syringe:
 
     def busy(self, t_ns: int) -> bool:
         return any(start <= t_ns < end for start, end, _ in self._events)
-
-    def events_ns(self) -> Sequence[tuple[int, int, float]]:
-        return tuple(self._events)
-

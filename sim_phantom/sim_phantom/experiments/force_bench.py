@@ -71,7 +71,7 @@ def _log(msg: str) -> None:
     print(f'[force_experiments] {time.strftime("%H:%M:%S")} {msg}', file=sys.stderr, flush=True)
 
 
-def _session_dir(out: Path, name: str) -> Path:
+def _session_dir(name: str) -> Path:
     return ROOT / 'log' / f'{name}-{time.strftime("%Y%m%d-%H%M%S")}'
 
 
@@ -83,7 +83,7 @@ def run_table1(out: Path, short: bool, state_period_ms: int) -> list[HoldStats]:
     per_session: dict[int, list[HoldStats]] = {}
     traces = {}
     for session in sessions:
-        with LiveBench(seed=100 + session, log_dir=_session_dir(out, f'table1-s{session}'),
+        with LiveBench(seed=100 + session, log_dir=_session_dir(f'table1-s{session}'),
                        state_period_ms=state_period_ms) as bench:
             bench.wait_ready()
             per_session[session] = []
@@ -155,7 +155,7 @@ def run_syringe(out: Path, short: bool, state_period_ms: int) -> dict[str, list[
     n_events = plan['events_short'] if short else plan['events']
     results: dict[str, list[EventStats]] = {}
     curves: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {'on': [], 'off': []}
-    with LiveBench(seed=201, log_dir=_session_dir(out, 'syringe'),
+    with LiveBench(seed=201, log_dir=_session_dir('syringe'),
                    state_period_ms=state_period_ms) as bench:
         bench.wait_ready()
         for cond in ('on', 'off'):
@@ -227,7 +227,7 @@ def run_safety(out: Path, short: bool, state_period_ms: int) -> list:
     volumes = plan['volumes_ml_short'] if short else plan['volumes_ml']
     spacing = plan['spacing_s_short'] if short else plan['spacing_s']
     set_point, rate = plan['set_point_n'], plan['rate_ml_s']
-    with LiveBench(seed=301, log_dir=_session_dir(out, 'safety'),
+    with LiveBench(seed=301, log_dir=_session_dir('safety'),
                    state_period_ms=state_period_ms) as bench:
         bench.wait_ready()
         bench.set_admittance(force_target_n=set_point, enabled=True)

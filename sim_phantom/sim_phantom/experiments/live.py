@@ -2,7 +2,7 @@
 
 :class:`LiveBench` starts ``scripts/run_nodes --stack sim_force`` (phantom_sim with the FR5
 emulator, fr5_bridge, force_admittance, safety_supervisor), and runs one rclpy node in this process
-that records ``ft/wrench``, ``fr5/tcp_pose``, ``safety/state`` and ``sim/truth`` and commands what
+that records ``ft/wrench``, ``fr5/tcp_pose``, ``safety/state`` and ``fr5/status`` and commands what
 an experimenter would: the admittance set point and loop switch (parameter service) and the
 syringe (``sim/syringe_cmd``). It never commands the robot: only the supervisor's
 ``safety/cmd_twist`` moves the arm, as in every other run.
@@ -31,7 +31,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from rus_common import qos
-from rus_interfaces.msg import ForceState, RobotStatus, SafetyState, SimTruth, SyringeCommand
+from rus_interfaces.msg import RobotStatus, SafetyState, SyringeCommand
 
 ROOT = Path(__file__).resolve().parents[3]
 RUNNER = ROOT / 'scripts' / 'run_nodes'
@@ -59,8 +59,6 @@ class Recording:
     tcp_t: list[int] = field(default_factory=list)
     tcp_z: list[float] = field(default_factory=list)
     safety: list[tuple[int, int, str]] = field(default_factory=list)
-    truth_t: list[int] = field(default_factory=list)
-    truth_force_n: list[float] = field(default_factory=list)
 
     def arrays(self, since_ns: int = 0) -> dict[str, np.ndarray]:
         ft, f = np.array(self.force_t, dtype=np.int64), np.array(self.force_n)
@@ -77,14 +75,11 @@ class _Driver(Node):
         self.lock = threading.Lock()
         self.status: RobotStatus | None = None
         self.safety: SafetyState | None = None
-        self.force: ForceState | None = None
         self.create_subscription(WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor())
         self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
         self.create_subscription(SafetyState, 'safety/state', self._on_safety,
                                  qos.latched_state())
         self.create_subscription(RobotStatus, 'fr5/status', self._on_status, qos.state_stream())
-        self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
-        self.create_subscription(SimTruth, 'sim/truth', self._on_truth, qos.state_stream())
         self.syringe_pub = self.create_publisher(SyringeCommand, 'sim/syringe_cmd',
                                                  qos.state_stream())
         self.param_client = self.create_client(SetParameters, 'force_admittance/set_parameters')
@@ -112,13 +107,6 @@ class _Driver(Node):
     def _on_status(self, msg: RobotStatus) -> None:
         self.status = msg
 
-    def _on_force(self, msg: ForceState) -> None:
-        self.force = msg
-
-    def _on_truth(self, msg: SimTruth) -> None:
-        with self.lock:
-            self.rec.truth_t.append(self._ns(msg.header.stamp))
-            self.rec.truth_force_n.append(msg.contact_force_n)
 
 
 def free_tcp_ports(n: int) -> list[int]:
