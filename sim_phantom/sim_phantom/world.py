@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from sim_phantom.syringe import NS_PER_S, Syringe, SyringeSchedule
+from sim_phantom.ultrasound.scene import UsScene
 
 MODEL_DIR = Path(__file__).resolve().parent / 'models'
 SCENES = {'force_bench': 'force_bench.xml', 'bladder_phantom': 'bladder_phantom.xml'}
@@ -236,6 +237,20 @@ class World:
             return None
         g = self._lumen_geom
         return self.data.geom_xpos[g].copy(), self.model.geom_size[g].copy()
+
+    def us_scene(self) -> UsScene:
+        """The geometry and contact of this instant for the B-mode synthesizer
+        (``sim_phantom.ultrasound``): probe TCP pose, phantom surface, lumen, true contact force."""
+        pos, R = self.tcp_pose_world()
+        probe_T_world = np.eye(4)
+        probe_T_world[:3, :3], probe_T_world[:3, 3] = R, pos
+        lumen = self.lumen()
+        return UsScene(probe_T_world=probe_T_world,
+                       surface_z_m=float(self.data.site_xpos[self._surface_site][2]),
+                       lumen_centre_m=lumen[0] if lumen else None,
+                       lumen_radii_m=lumen[1] if lumen else None,
+                       contact_force_n=float(np.linalg.norm(self.contact_force_world())),
+                       t_ns=self.t_ns)
 
     def tcp_pose_world(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data

@@ -160,3 +160,21 @@ def test_shipped_schedules_load():
             continue
         s = resolve_schedule(path.name)
         assert s is not None and s.events, path.name
+
+
+def test_world_scene_renders_the_lumen_once_in_contact():
+    from sim_phantom.ultrasound import BModeSynthesizer
+    w = World(WorldConfig(scene='bladder_phantom', ft_noise=QUIET))
+    synth = BModeSynthesizer(seed=3)
+    w.step(0.2)
+    free = synth.render(w.us_scene(), 0)
+    assert not free.coupled and free.mask.sum() == 0       # 5 mm above the gel: no image
+    lower_tcp(w, 0.009)                                     # 4 mm into the gel
+    w.step(3.0)
+    scene = w.us_scene()
+    assert scene.contact_force_n > 1.0
+    frame = synth.render(scene, 1)
+    assert frame.coupled and frame.mask.sum() > 1000
+    beams = np.nonzero(frame.mask.any(axis=1))[0]
+    centre = (beams.min() + beams.max()) / 2
+    assert abs(centre - (frame.mask.shape[0] - 1) / 2) < 3   # lumen straight below the probe
