@@ -182,6 +182,11 @@ class Fr5BridgeNode(Node):
 
     # ================================================================== state reader thread
     def _on_state(self, state: RobotState, t_recv_ns: int) -> None:
+        if state.estop and self._held != HELD_DISABLED:
+            # Releasing the e-stop is not consent to move: fr5/enable true re-activates. Latched
+            # here, on every frame, so that a short press is never missed while the servo thread
+            # is busy in a call (it reads only the newest state, once per period).
+            self._held = HELD_ESTOP
         # Stamp = receive time on the node clock (the frame carries no controller time).
         now = self.get_clock().now()
         stamp = Time(nanoseconds=now.nanoseconds - (time.monotonic_ns() - t_recv_ns),
@@ -301,9 +306,6 @@ class Fr5BridgeNode(Node):
             except queue.Empty:
                 break
         h = self._health(now_ns)
-        if h.estop and self._held != HELD_DISABLED:
-            # Releasing the e-stop is not consent to move: fr5/enable true re-activates.
-            self._held = HELD_ESTOP
         if self.activated and not (self._link_good(h) and h.rpc_ok
                                    and self._controller_healthy(h)):
             # A loss or a fault ends the session: after it clears, activation runs again.

@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from fr5_bridge.convert import rpy_deg_to_quaternion
-from fr5_bridge.node import Fr5BridgeNode
+from fr5_bridge.node import HELD_ESTOP, Fr5BridgeNode
 from rus_common import qos
 from rus_interfaces.msg import RobotStatus
 
@@ -224,8 +224,9 @@ def test_estop_stops_servo_and_needs_enable(rig) -> None:
     r.start_servo()
     r.ctrl.set_estop(True)
     assert r.spin(lambda: not r.servoing(), 1.0)
-    # Whichever the bridge sees first: the e-stop in a state frame, or ServoCart refused.
-    assert r.node.core.transitions[-1][2] in ('estop', REFUSED)
+    # Whichever the bridge sees first: the e-stop latched from a state frame (the hold that
+    # needs fr5/enable), the e-stop in the health check, or ServoCart refused.
+    assert r.node.core.transitions[-1][2] in (HELD_ESTOP, 'estop', REFUSED)
     assert r.spin(lambda: r.status and r.status[-1].estop and not r.status[-1].servo_active, 1.0)
     r.ctrl.set_estop(False)
     r.wait(0.5)
@@ -233,6 +234,24 @@ def test_estop_stops_servo_and_needs_enable(rig) -> None:
     assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=True)).success
     assert r.spin(r.servoing, 2.0)
     assert r.spin(lambda: not r.status[-1].estop and r.status[-1].servo_active, 1.0)
+
+
+def test_a_short_estop_press_still_needs_enable(rig) -> None:
+    # The press begins and ends while the servo thread waits on a slow ServoCart reply, so only
+    # the state frames in between show it: it must still hold the bridge until fr5/enable.
+    r = rig()
+    r.start_servo()
+    r.emu.inject.rpc_delay(0.15)                      # below the rig's 0.2 s rpc timeout
+    time.sleep(0.05)
+    r.ctrl.set_estop(True)
+    time.sleep(0.04)                                  # a few 8 ms frames
+    r.ctrl.set_estop(False)
+    r.emu.inject.rpc_delay(0.0)
+    assert r.spin(lambda: not r.servoing(), 2.0)
+    r.wait(0.5)
+    assert not r.servoing() and r.node.core.reason == HELD_ESTOP
+    assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=True)).success
+    assert r.spin(r.servoing, 2.0)
 
 
 def test_fault_stops_servo_and_recovers_when_cleared(rig) -> None:
