@@ -11,3 +11,4 @@ phantom_sim:
     cmd_port: 8080
     state_period_ms: 8
     truth_rate_hz: 100.0
+    us_rate_hz: 10.0              # synthetic B-mode frames on us/image_raw (0: none)

@@ -2,8 +2,11 @@
 
 Runs the MuJoCo world in real time (1 kHz physics and F/T), serves the FR5 controller protocol on
 ``host`` (XML-RPC ``rpc_port``, state push ``state_port``, text commands ``cmd_port``) backed by
-that world, takes syringe events on ``sim/syringe_cmd`` and publishes simulator ground truth on
-``sim/truth``. Ground truth is for scoring and consoles only: no controller subscribes to ``sim/``.
+that world, takes syringe events on ``sim/syringe_cmd``, publishes the probe's synthetic B-mode
+frames on ``us/image_raw`` (polar, mono8: rows = samples along the beam, columns = beams from
+the probe's −x side) and simulator ground truth on ``sim/truth`` and ``sim/us_mask`` (the exact
+lumen mask of each frame, same stamp, 0/255). Ground truth is for scoring and consoles only: no
+controller subscribes to ``sim/``.
 The robot is reached only through the emulator's TCP protocol, as on the real arm.
 """
 
@@ -12,7 +15,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 from rclpy.node import Node
+from sensor_msgs.msg import Image
 
 from rus_common import qos
 from rus_common.node_main import main_for
@@ -23,6 +28,7 @@ from sim_phantom.fr5_emulator.server import Fr5Emulator
 from sim_phantom.params import PhantomSimParams
 from sim_phantom.realtime import RealtimeRunner
 from sim_phantom.syringe import SyringeError, SyringeSchedule
+from sim_phantom.ultrasound import BModeSynthesizer
 from sim_phantom.world import World, WorldConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
@@ -43,6 +49,18 @@ def resolve_schedule(value: str) -> SyringeSchedule | None:
         raise ConfigError(f"parameter 'syringe_schedule': {path}: {exc}") from exc
 
 
+def polar_image(polar: np.ndarray, stamp, frame_id: str) -> Image:
+    """A (beams, samples) uint8 frame as a mono8 Image: rows = samples (depth, the face at the
+    top), columns = beams (left = the probe's -x side)."""
+    rows = np.ascontiguousarray(polar.T)
+    msg = Image(height=rows.shape[0], width=rows.shape[1], encoding='mono8', is_bigendian=0,
+                step=rows.shape[1])
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.data = rows.tobytes()
+    return msg
+
+
 class PhantomSimNode(Node):
 
     def __init__(self, **kwargs) -> None:
@@ -55,12 +73,18 @@ class PhantomSimNode(Node):
                                     rpc_port=p.rpc_port, state_port=p.state_port,
                                     cmd_port=p.cmd_port, own_clock=False)
         self.runner = RealtimeRunner(self._tick)
+        self.synth = BModeSynthesizer(seed=p.seed)
+        self.frames = 0
+        self._image_pub = self.create_publisher(Image, 'us/image_raw', qos.sensor())
+        self._mask_pub = self.create_publisher(Image, 'sim/us_mask', qos.sensor())
         self._truth_pub = self.create_publisher(SimTruth, 'sim/truth', qos.state_stream())
         self.create_subscription(SyringeCommand, 'sim/syringe_cmd', self._on_syringe,
                                  qos.state_stream())
         self.emulator.start()
         self.runner.start()
         self.create_timer(1.0 / p.truth_rate_hz, self._publish_truth)
+        if p.us_rate_hz > 0.0:
+            self.create_timer(1.0 / p.us_rate_hz, self._publish_frame)
         self.get_logger().info(
             f'scene {p.scene} (seed {p.seed}); FR5 emulator on {p.host}: XML-RPC '
             f'{self.emulator.rpc_port}, state {self.emulator.state_port}, text '
@@ -97,6 +121,15 @@ class PhantomSimNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = 'world'
         self._truth_pub.publish(msg)
+
+    def _publish_frame(self) -> None:
+        with self.controller.lock:
+            scene = self.world.us_scene()
+        frame = self.synth.render(scene, self.frames)      # outside the lock: ~6 ms
+        self.frames += 1
+        stamp = self.get_clock().now().to_msg()
+        self._image_pub.publish(polar_image(frame.polar, stamp, 'probe'))
+        self._mask_pub.publish(polar_image(frame.mask * np.uint8(255), stamp, 'probe'))
 
     def destroy_node(self) -> None:
         self.runner.stop()

@@ -27,6 +27,8 @@ class PhantomSimParams:
                                  unit='ms', minimum=1, maximum=1000, read_only=True)
     truth_rate_hz: float = param(100.0, 'Rate of sim/truth', unit='Hz', minimum=1.0,
                                  maximum=1000.0, read_only=True)
+    us_rate_hz: float = param(10.0, 'Rate of the synthetic B-mode frames on us/image_raw '
+                              '(0: none)', unit='Hz', minimum=0.0, maximum=60.0, read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)

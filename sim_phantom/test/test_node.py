@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import xmlrpc.client
 
+import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import Image
 
 from rus_common import qos
 from rus_common.params import ConfigError
@@ -40,6 +42,25 @@ def test_world_runs_serves_the_protocol_and_takes_syringe_commands(in_process, s
     assert spin(ex, lambda: truths[-1].surface_z_m - first.surface_z_m > 0.9 * lift, 5.0)
     rtf = [t.real_time_factor for t in truths[-20:]]
     assert all(0.5 < r < 1.5 for r in rtf), rtf        # real time, not a burst
+
+
+def test_synthetic_frames_and_their_masks(in_process, spin):
+    node, probe, ex = in_process(lambda: make(scene='bladder_phantom', us_rate_hz=20.0))
+    images: list[Image] = []
+    masks: list[Image] = []
+    probe.create_subscription(Image, 'us/image_raw', images.append, qos.sensor())
+    probe.create_subscription(Image, 'sim/us_mask', masks.append, qos.sensor())
+    assert spin(ex, lambda: len(images) >= 10 and len(masks) >= 10, 5.0)
+    img = images[-1]
+    assert (img.height, img.width, img.encoding, img.step) == (512, 128, 'mono8', 128)
+    assert len(img.data) == 512 * 128 and img.header.frame_id == 'probe'
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in images]
+    assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
+    by_stamp = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in masks}
+    assert (img.header.stamp.sec, img.header.stamp.nanosec) in by_stamp
+    # 5 mm above the gel: no coupling, a dark frame and an empty mask
+    assert max(masks[-1].data) == 0
+    assert np.frombuffer(bytes(img.data), np.uint8).mean() < 60
 
 
 @pytest.mark.parametrize(('overrides', 'name'), [
