@@ -17,24 +17,17 @@ from pathlib import Path
 
 import pytest
 
-from sim_phantom.experiments.live import free_tcp_ports
+from sim_phantom.experiments.live import free_port_overrides
 
 pytestmark = pytest.mark.graph
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def port_overrides() -> list[str]:
-    rpc, state, cmd = free_tcp_ports(3)
-    return ['-p', f'phantom_sim:rpc_port:={rpc}', '-p', f'phantom_sim:state_port:={state}',
-            '-p', f'phantom_sim:cmd_port:={cmd}', '-p', f'fr5_bridge:rpc_port:={rpc}',
-            '-p', f'fr5_bridge:state_port:={state}']
 
 
 @pytest.mark.timeout(300)
 def test_main_job_brings_probe_into_contact_and_holds_3n(start_stack):
     stack = start_stack('--stack', 'sim_force_demo', '--until', 'force_console',
                         '-p', 'force_console:hold_s:=5.0', '-p', 'force_console:timeout_s:=150.0',
-                        *port_overrides())
+                        *free_port_overrides())
     try:
         code = stack.proc.wait(timeout=200)
     except subprocess.TimeoutExpired:

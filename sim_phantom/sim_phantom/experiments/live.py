@@ -123,31 +123,25 @@ def free_tcp_ports(n: int) -> list[int]:
             s.close()
 
 
+def free_port_overrides() -> list[str]:
+    """``scripts/run_nodes`` arguments that give phantom_sim's emulator and fr5_bridge the same
+    free TCP ports, so a run never collides with a demo or another run on the machine."""
+    rpc, state, cmd = free_tcp_ports(3)
+    return ['-p', f'phantom_sim:rpc_port:={rpc}', '-p', f'phantom_sim:state_port:={state}',
+            '-p', f'phantom_sim:cmd_port:={cmd}', '-p', f'fr5_bridge:rpc_port:={rpc}',
+            '-p', f'fr5_bridge:state_port:={state}']
+
+
 class LiveBench:
-    """One session: the sim_force stack with a world seed, and the recording driver.
+    """One session: the sim_force stack with a world seed (on free ports), and the recording
+    driver."""
 
-    The emulator's ports are picked free at start (``fixed_ports=False``), so experiments and
-    tests can run beside a demo or another run on the same machine.
-    """
-
-    def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8,
-                 syringe_schedule: str = '', extra_params: tuple[str, ...] = (),
-                 fixed_ports: bool = False) -> None:
+    def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8) -> None:
         self.seed = seed
         self.log_dir = Path(log_dir)
         self.args = ['--stack', 'sim_force', '-p', f'phantom_sim:seed:={seed}',
                      '-p', f'fr5_bridge:state_period_ms:={state_period_ms}',
-                     '--log-dir', str(self.log_dir)]
-        if not fixed_ports:
-            rpc, state, cmd = free_tcp_ports(3)
-            self.args += ['-p', f'phantom_sim:rpc_port:={rpc}', '-p',
-                          f'phantom_sim:state_port:={state}', '-p', f'phantom_sim:cmd_port:={cmd}',
-                          '-p', f'fr5_bridge:rpc_port:={rpc}', '-p',
-                          f'fr5_bridge:state_port:={state}']
-        if syringe_schedule:
-            self.args += ['-p', f'phantom_sim:syringe_schedule:={syringe_schedule}']
-        for p in extra_params:
-            self.args += ['-p', p]
+                     '--log-dir', str(self.log_dir), *free_port_overrides()]
         self.proc: subprocess.Popen | None = None
         self.context: Context | None = None
         self.driver: _Driver | None = None
