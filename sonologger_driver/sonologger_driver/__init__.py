@@ -1,0 +1,1 @@
+"""Sonologger: the probe-clamped IMU board and ultrasound frames on one host clock."""
