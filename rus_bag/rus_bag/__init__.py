@@ -1,0 +1,15 @@
+"""rus_bag: the project's MCAP bags (ROS 2 CDR, rosbag2 directory layout).
+
+    from rus_bag import BagWriter, read_bag, BagReader, BagMessage, ReadReport, BagError
+
+A bag is ``<dir>/metadata.yaml`` + ``<dir>/<dirname>_0.mcap``; ``ros2 bag``, rosbags and
+Foxglove open it. See ``rus_bag/README.md``.
+"""
+
+from rus_bag.errors import BagError
+from rus_bag.info import bag_info
+from rus_bag.reader import BagMessage, BagReader, ReadReport, read_bag
+from rus_bag.writer import BagWriter
+
+__all__ = ['BagError', 'BagMessage', 'BagReader', 'BagWriter', 'ReadReport', 'bag_info',
+           'read_bag']
