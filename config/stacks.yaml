@@ -10,6 +10,10 @@ nodes:
   phantom_sim: {package: sim_phantom, executable: phantom_sim}
   fr5_bridge: {package: fr5_bridge, executable: fr5_bridge}
   force_console: {package: sim_phantom, executable: force_console, params: false}
+  # The same simulator on the bladder phantom (config/phantom_sim_bladder.yaml).
+  phantom_sim_bladder: {package: sim_phantom, executable: phantom_sim}
+  us_perception: {package: us_perception, executable: us_perception}
+  fstar_search: {package: us_perception, executable: fstar_search}
 
 stacks:
   # The force envelope: the supervisor and the admittance loop.
@@ -20,3 +24,8 @@ stacks:
   sim_force: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance]
   # Main job of the README: sim_force brought into contact, holding F* with a live trace.
   sim_force_demo: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance, force_console]
+  # Perception on the simulated phantom's frames (no robot motion).
+  sim_perception: [phantom_sim_bladder, us_perception]
+  # The F* search of Sec. III-F on the simulated bladder phantom; ends when fstar_search does.
+  sim_fstar: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance, us_perception,
+              fstar_search]

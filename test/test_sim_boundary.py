@@ -9,13 +9,16 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CONTROL_PACKAGES = ('safety_supervisor', 'force_admittance', 'fr5_bridge')
+CONTROL_PACKAGES = ('safety_supervisor', 'force_admittance', 'fr5_bridge', 'us_perception')
+# Training renders its frames with the simulator: that is its data, not a shortcut at run time.
+OFFLINE = ('us_perception/us_perception/training',)
 FORBIDDEN = re.compile(r"""['"]/?sim/|SimTruth|sim_phantom""")
 
 
 @pytest.mark.parametrize('package', CONTROL_PACKAGES)
 def test_controllers_never_read_simulator_truth(package):
-    sources = [p for p in (ROOT / package / package).rglob('*.py')]
+    sources = [p for p in (ROOT / package / package).rglob('*.py')
+               if not str(p.relative_to(ROOT)).startswith(OFFLINE)]
     assert sources, package
     hits = [f'{p.relative_to(ROOT)}:{i + 1}: {line.strip()}'
             for p in sources for i, line in enumerate(p.read_text().splitlines())

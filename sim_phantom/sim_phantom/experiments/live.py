@@ -123,13 +123,16 @@ def free_tcp_ports(n: int) -> list[int]:
             s.close()
 
 
-def free_port_overrides() -> list[str]:
-    """``scripts/run_nodes`` arguments that give phantom_sim's emulator and fr5_bridge the same
-    free TCP ports, so a run never collides with a demo or another run on the machine."""
+def free_port_overrides(sim: str = 'phantom_sim', bridge: bool = True) -> list[str]:
+    """``scripts/run_nodes`` arguments that give the simulator's emulator (the stack's node
+    ``sim``) and fr5_bridge (when the stack has one) the same free TCP ports, so a run never
+    collides with a demo or another run on the machine."""
     rpc, state, cmd = free_tcp_ports(3)
-    return ['-p', f'phantom_sim:rpc_port:={rpc}', '-p', f'phantom_sim:state_port:={state}',
-            '-p', f'phantom_sim:cmd_port:={cmd}', '-p', f'fr5_bridge:rpc_port:={rpc}',
-            '-p', f'fr5_bridge:state_port:={state}']
+    out = ['-p', f'{sim}:rpc_port:={rpc}', '-p', f'{sim}:state_port:={state}',
+           '-p', f'{sim}:cmd_port:={cmd}']
+    if bridge:
+        out += ['-p', f'fr5_bridge:rpc_port:={rpc}', '-p', f'fr5_bridge:state_port:={state}']
+    return out
 
 
 class LiveBench:
