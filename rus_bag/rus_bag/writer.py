@@ -178,6 +178,11 @@ class BagWriter:
     def closed(self) -> bool:
         return self._closed
 
+    @property
+    def pending_messages(self) -> int:
+        """Messages in the open chunk (not on disk yet)."""
+        return self._chunk_messages
+
     def topic_counts(self) -> dict[str, int]:
         out: dict[str, int] = {}
         for ch in self._unique_channels():
