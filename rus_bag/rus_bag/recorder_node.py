@@ -18,6 +18,7 @@ import datetime
 import time
 from pathlib import Path
 
+import rclpy.logging
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
@@ -150,9 +151,10 @@ class BagRecorderNode(Node):
         writer = getattr(self, 'writer', None)
         if writer is not None and not writer.closed:
             writer.close()
-            self.get_logger().info(f'closed {writer.path}: {writer.message_count} messages, '
-                                   f'{writer.chunk_count} chunks, '
-                                   f'{writer.bytes_written / 1e6:.2f} MB')
+            # Not the node's logger: after SIGINT its /rosout publisher is already gone.
+            rclpy.logging.get_logger('rus_bag.recorder').info(
+                f'closed {writer.path}: {writer.message_count} messages, '
+                f'{writer.chunk_count} chunks, {writer.bytes_written / 1e6:.2f} MB')
         super().destroy_node()
 
 

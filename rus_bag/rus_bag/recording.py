@@ -36,4 +36,5 @@ class TopicSelector:
     def missing(self, recorded: Iterable[str]) -> list[str]:
         """Listed topics (not patterns) that are not recorded yet."""
         done = set(recorded)
-        return [t for t in self.include if t not in done and not any(c in t for c in '*?[')]
+        return [t for t in self.include if t not in done and not any(c in t for c in '*?[')
+                and self.wants(t)]
