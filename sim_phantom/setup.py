@@ -39,6 +39,8 @@ setup(
             'phantom_sim = sim_phantom.node:main',
             'force_console = sim_phantom.console:main',
             'force_experiments = sim_phantom.experiments.force_bench:main',
+            'demo_generator = sim_phantom.demos.cli:main',
+            'teleop_imu_recording = sim_phantom.teleop_recording:main',
         ],
     },
 )

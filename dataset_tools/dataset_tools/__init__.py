@@ -1,0 +1,1 @@
+"""Offline analysis of recorded sessions: pure library functions with a thin CLI."""
