@@ -23,6 +23,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
+from std_msgs.msg import String
 
 from rus_bag.qos_meta import load_profiles
 from rus_bag.reader import BagReader
@@ -154,6 +155,8 @@ def test_record_a_publisher_process_then_play_it_back(tmp_path, rclpy_context) -
         topics = [topic for _, topic, _ in sink.arrivals]
         assert topics.count('state') == sent['state'] and topics.count('twist') == sent['twist']
         errors = timing_errors(sink.arrivals, recorded, 1.0)
+        print(f'rate 1: timing error median {statistics.median(errors) * 1e3:.1f} ms, '
+              f'max {max(errors) * 1e3:.1f} ms over {len(errors)} messages')
         assert statistics.median(errors) < 0.03 and max(errors) < 0.15, errors
         span = sink.arrivals[-1][0] - sink.arrivals[0][0]
         assert abs(span - log_span_s) < 0.2, (span, log_span_s)
@@ -166,6 +169,8 @@ def test_record_a_publisher_process_then_play_it_back(tmp_path, rclpy_context) -
                         '-p', 'wait_for_subscribers:=3'], tmp_path / 'player2.log')
         assert sink.run_until_exit(player, 60) == 0, (tmp_path / 'player2.log').read_text()
         errors = timing_errors(sink.arrivals, recorded, 2.0)
+        print(f'rate 2: timing error median {statistics.median(errors) * 1e3:.1f} ms, '
+              f'max {max(errors) * 1e3:.1f} ms over {len(errors)} messages')
         assert statistics.median(errors) < 0.03 and max(errors) < 0.15, errors
         span = sink.arrivals[-1][0] - sink.arrivals[0][0]
         assert abs(span - log_span_s / 2) < 0.2, (span, log_span_s)
@@ -176,3 +181,40 @@ def test_record_a_publisher_process_then_play_it_back(tmp_path, rclpy_context) -
         assert 1.6 < (clock_ns[-1] - clock_ns[0]) / 1e9 / wall < 2.4    # bag time runs 2x
     finally:
         sink.close()
+
+
+def test_a_sigkilled_recorder_leaves_all_but_its_last_chunk(tmp_path, rclpy_context) -> None:
+    """Messages from this process at 100 Hz; the recorder process is SIGKILLed right after the
+    last one. Its chunks are written every 0.5 s of log time and of wall time (a 50 ms timer
+    checks), so at most ~0.5 s (+ the timer period and delivery) of messages is lost."""
+    bag = tmp_path / 'killed'
+    recorder = start([*node_cmd('bag_recorder'), '--ros-args', '-p', f'output:={bag}',
+                      '-p', 'topics:=chatter', '-p', 'discovery_period_s:=0.1',
+                      '-p', 'report_period_s:=0.0'], tmp_path / 'recorder.log')
+    node = rclpy.create_node('bag_kill_source')
+    pub = node.create_publisher(String, 'chatter', qos.state_stream())
+    try:
+        end = time.monotonic() + 60
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() < end and recorder.poll() is None
+            time.sleep(0.02)
+        time.sleep(0.3)
+        t0 = time.monotonic()
+        sent = 0
+        while sent < 230:                                   # 2.3 s
+            pub.publish(String(data=str(sent)))
+            sent += 1
+            time.sleep(max(0.0, t0 + sent * 0.01 - time.monotonic()))
+        recorder.send_signal(signal.SIGKILL)
+        assert finish(recorder, 10) == -signal.SIGKILL
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+        node.destroy_node()
+    reader = BagReader(bag)
+    numbers = [int(m.message().data) for m in reader.messages()]
+    assert reader.report.truncated and 'without a footer' in reader.report.error
+    assert numbers == list(range(numbers[0], numbers[0] + len(numbers)))
+    lost = sent - 1 - numbers[-1]
+    print(f'recorder SIGKILL: last {lost} of {sent} messages lost ({lost * 10} ms)')
+    assert lost <= 75, lost
