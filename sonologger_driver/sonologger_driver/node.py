@@ -51,6 +51,7 @@ from sonologger_driver.transports import TransportConfig, TransportError, make_t
 
 READ_TIMEOUT_S = 0.02
 FRAME_STALL_S = 5.0
+CLOCK_JUMP_NS = 10 ** 9           # the node clock went back this far: a jump, not jitter
 LEVELS = {linkstate.CONNECTED: DiagnosticStatus.OK, linkstate.RECONNECTED: DiagnosticStatus.OK,
           linkstate.CONNECTING: DiagnosticStatus.WARN, linkstate.WAITING: DiagnosticStatus.WARN,
           linkstate.DISCONNECTED: DiagnosticStatus.ERROR}
@@ -87,6 +88,8 @@ class SonologgerDriverNode(Node):
         self.imu_published = 0
         self.frames_published = 0
         self.frame_errors = 0
+        self.internal_errors = 0
+        self._last_imu_stamp_ns = 0
         self._rate_mark = (time.monotonic_ns(), 0, 0)
         self._rates = (0.0, 0.0)
 
@@ -147,10 +150,19 @@ class SonologgerDriverNode(Node):
                 continue
             t_recv = time.monotonic_ns()
             if data:
-                readings = self.pipeline.feed(data, t_recv)
-                if readings:
-                    self._publish_imu(readings)
-                    self._event(link.data(t_recv), 'imu')
+                try:
+                    readings = self.pipeline.feed(data, t_recv)
+                    if readings:
+                        self._publish_imu(readings)
+                        self._event(link.data(t_recv), 'imu')
+                except Exception as exc:  # contained here: the reader thread must live on
+                    if self._stop.is_set() or not self.context.ok():
+                        return                      # shutting down under the thread
+                    self.internal_errors += 1
+                    self._log.error(f'IMU: {type(exc).__name__}: {exc}; session restarted',
+                                    throttle_duration_sec=1.0)
+                    self._lose(f'internal error: {exc}')
+                    continue
             if link.timed_out(t_recv):
                 self._lose(f'no valid IMU sample for {self.params.data_timeout_s:g} s')
 
@@ -168,9 +180,14 @@ class SonologgerDriverNode(Node):
         shift = now.nanoseconds - time.monotonic_ns()
         frame_id = self.params.imu_frame_id
         for r in readings:
+            # The two clock reads behind ``shift`` jitter by microseconds from batch to batch;
+            # stamps a few microseconds apart (the clock estimate's first samples) must not swap.
+            t_ns = r.t_ns + shift
+            if self._last_imu_stamp_ns - CLOCK_JUMP_NS < t_ns <= self._last_imu_stamp_ns:
+                t_ns = self._last_imu_stamp_ns + 1      # (a real jump of the node clock passes)
+            self._last_imu_stamp_ns = t_ns
             msg = Imu()
-            msg.header.stamp = Time(nanoseconds=r.t_ns + shift,
-                                    clock_type=now.clock_type).to_msg()
+            msg.header.stamp = Time(nanoseconds=t_ns, clock_type=now.clock_type).to_msg()
             msg.header.frame_id = frame_id
             q = msg.orientation
             q.w, q.x, q.y, q.z = r.quaternion
@@ -220,7 +237,15 @@ class SonologgerDriverNode(Node):
                 link.state = ENDED
                 self._event(f'{ENDED}: end of {source.describe()}', 'frames')
                 return
-            self._publish_frame(frame)
+            try:
+                self._publish_frame(frame)
+            except Exception as exc:  # contained here: the frame thread must live on
+                if self._stop.is_set() or not self.context.ok():
+                    return
+                self.internal_errors += 1
+                self._log.error(f'frames: {type(exc).__name__}: {exc}',
+                                throttle_duration_sec=1.0)
+                continue
             self._event(link.data(frame.t_ns), 'frames')
 
     def _publish_frame(self, frame: Frame) -> None:
@@ -258,7 +283,8 @@ class SonologgerDriverNode(Node):
             **self.pipeline.parser.stats.as_dict(), 'long_gaps': self.pipeline.long_gaps,
             'clock_drift_ppm': round(clock.drift_ppm, 1), 'clock_resets': clock.resets,
             'disconnects': link.disconnects, 'reconnects': link.reconnects,
-            'open_failures': link.open_failures, 'last_error': link.last_error,
+            'open_failures': link.open_failures, 'internal_errors': self.internal_errors,
+            'last_error': link.last_error,
             'retry_in_s': link.retry_in_s}
         arr = DiagnosticArray()
         arr.header.stamp = self.get_clock().now().to_msg()

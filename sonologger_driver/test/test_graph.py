@@ -24,6 +24,11 @@ def _command(name: str, module: str) -> list[str]:
                                            f'from sonologger_driver.{module} import main; main()']
 
 
+def _replugged(states: list[str]) -> bool:
+    """'disconnected' reported, then 'reconnected' after it."""
+    return 'disconnected' in states and 'reconnected' in states[states.index('disconnected'):]
+
+
 def test_driver_process_reports_and_survives_replugs(rclpy_context) -> None:
     import rclpy
 
@@ -58,14 +63,13 @@ def test_driver_process_reports_and_survives_replugs(rclpy_context) -> None:
         end = time.monotonic() + 15.0
         while time.monotonic() < end and driver.poll() is None:
             rclpy.spin_once(node, timeout_sec=0.05)
-            if 'reconnected' in states and imu_after.get('reconnected', 0) >= 20 \
-                    and states.count('disconnected') >= 2:
+            if _replugged(states) and imu_after.get('reconnected', 0) >= 20:
                 break
         node.destroy_node()
         assert driver.poll() is None, driver.stderr.read()[-3000:]
-        assert 'connected' in states and 'disconnected' in states, states
-        assert 'reconnected' in states and imu_after.get('reconnected', 0) >= 20, \
-            (states, imu_after)
+        # (The first 'connected' may pass before discovery matches this subscriber.)
+        assert _replugged(states), states
+        assert imu_after.get('reconnected', 0) >= 20, (states, imu_after)
         driver.send_signal(signal.SIGINT)
         assert driver.wait(10) == 0
         log = driver.stderr.read()

@@ -160,3 +160,22 @@ def test_wire_faults_are_counted_and_streaming_goes_on(in_process, spin) -> None
     assert node.link.state == 'connected' and node.link.disconnects == 0
     w = got['imu'][-1].angular_velocity
     assert w.z == pytest.approx(math.radians(30.0), abs=0.03)
+
+
+def test_an_internal_error_is_contained_and_the_session_restarts(in_process, spin) -> None:
+    node, probe, ex = in_process(lambda: SonologgerDriverNode(parameter_overrides=[
+        Parameter('transport', value='pty_emulator'), *FAST]))
+    got = _subscribe(probe)
+    assert spin(ex, lambda: len(got['imu']) >= 5, 10.0)
+    feed = node.pipeline.feed
+    calls = []
+
+    def broken(data, t_ns):
+        calls.append(t_ns)
+        if len(calls) == 1:
+            raise RuntimeError('boom')
+        return feed(data, t_ns)
+    node.pipeline.feed = broken
+    n = len(got['imu'])
+    assert spin(ex, lambda: node.link.state == 'reconnected' and len(got['imu']) > n + 10, 10.0)
+    assert node.internal_errors == 1 and node.link.disconnects == 1

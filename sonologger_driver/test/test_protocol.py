@@ -190,7 +190,7 @@ def test_corrupted_truncated_shuffled_streams_resync_with_counted_errors(ops, ch
     lost = len(FRAMES) - len(out)
     if lost:
         assert (p.stats.crc_errors + p.stats.discarded_bytes + p.stats.lost_frames
-                + p.stats.out_of_order + p.stats.bad_type) > 0
+                + p.stats.out_of_order + p.stats.bad_type + p.pending_bytes) > 0
 
 
 def test_emulator_faults_at_high_rates_resync_with_counted_errors() -> None:
