@@ -157,7 +157,7 @@ class Faults:
     duplicate: float = 0.0          # send the frame twice
     drop: float = 0.0               # do not send it (a sequence gap)
     injected: dict[str, int] = field(default_factory=dict)
-    _held: bytes = b''
+    _held: bytes = field(default=b'', init=False, repr=False)
 
     def any(self) -> bool:
         return any((self.corrupt, self.truncate, self.garbage, self.shuffle, self.duplicate,
