@@ -14,6 +14,9 @@ nodes:
   phantom_sim_bladder: {package: sim_phantom, executable: phantom_sim}
   us_perception: {package: us_perception, executable: us_perception}
   fstar_search: {package: us_perception, executable: fstar_search}
+  sonologger_driver: {package: sonologger_driver, executable: sonologger_driver}
+  bag_recorder: {package: rus_bag, executable: bag_recorder}
+  bag_player: {package: rus_bag, executable: bag_player}
 
 stacks:
   # The force envelope: the supervisor and the admittance loop.
