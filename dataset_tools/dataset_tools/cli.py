@@ -1,0 +1,160 @@
+"""rus_dataset: the demonstration pipeline on the command line (a thin layer over the library).
+
+    rus_dataset analyze CORPUS_DIR [--out results/] [--workers 2] [--backend onnx|classical]
+                        [--latency-ms MS] [--dimc PATH]
+    rus_dataset latency CORPUS_DIR [--workers 2]          # stage 1 only: the pooled latency
+    rus_dataset segment BAG_DIR --mount CORPUS/mount.yaml # stills, moves and chunk labels
+    rus_dataset stats CHUNKS_CSV                          # Fig. 2g statistics from chunks.csv
+
+Exit codes: 0 done; 1 the corpus gave no statistics (too few target-present chunks);
+2 bad arguments or an unusable corpus (no sessions/, bad mount.yaml).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+
+def _config(args: argparse.Namespace):
+    from dataset_tools.pipeline import AnalysisConfig
+    return AnalysisConfig(backend=args.backend, model_path=args.model, workers=args.workers,
+                          latency_ms=getattr(args, 'latency_ms', None),
+                          progress=not args.no_progress)
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from dataset_tools.pipeline import analyze
+    res = analyze(args.corpus, args.out, _config(args), dimc_path=args.dimc)
+    c = res.counts
+    print(f'latency {res.latency_ms:.1f} ms; {c["sessions"]} sessions '
+          f'({c["sessions_skipped"]} skipped, {c["sessions_truncated"]} truncated), '
+          f'{c["frames"]} frames, {c["moves"]} moves, {c["chunks"]} chunks')
+    if res.behaviour is None:
+        print('too few target-present chunks for statistics', file=sys.stderr)
+        return 1
+    b = res.behaviour
+    print('rho ' + ', '.join(f'{a.axis} {a.rho:+.3f}' for a in b.axes)
+          + f'; axis {b.axis}, sign {b.sign:+d}, dead band {b.dead_band.dead_band:.3f}')
+    print(f'wrote {args.out}')
+    return 0
+
+
+def _latency(args: argparse.Namespace) -> int:
+    from dataset_tools.corpus import load_mount
+    from dataset_tools.latency import PooledCurve
+    from dataset_tools.pipeline import _map, _stage1_task, session_refs
+    config = _config(args)
+    r_ps = load_mount(args.corpus)
+    pooled = PooledCurve(config.latency.lags_ms)
+    with tempfile.TemporaryDirectory() as tmp:
+        tasks = [(ref, r_ps, config, Path(tmp)) for ref in session_refs(args.corpus)]
+        for s1 in _map(_stage1_task, tasks, config.workers, 'latency', config.progress):
+            if s1.curve is not None and s1.report.used:
+                pooled.add(s1.curve)
+                print(f'{s1.report.session}: peak {s1.curve.peak_ms:.1f} ms '
+                      f'({s1.curve.n} frame pairs)')
+            elif not s1.report.used:
+                print(f'{s1.report.session}: skipped ({s1.report.reason})')
+    print(f'pooled latency {pooled.curve.peak_ms:.1f} ms over {pooled.sessions} sessions')
+    return 0
+
+
+def _segment(args: argparse.Namespace) -> int:
+    from dataset_tools.corpus import CorpusError, load_mount, read_session
+    from dataset_tools.segmentation import segment
+    mount = Path(args.mount)
+    try:
+        r_ps = load_mount(mount.parent if mount.name == 'mount.yaml' else mount)
+    except CorpusError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    data = read_session(args.bag)
+    if data.info.truncated or data.info.error:
+        print(f'read {data.info.messages} messages; {data.info.error}', file=sys.stderr)
+    seg = segment(data.imu, r_ps)
+    print(f'{len(seg.stills)} stills, {len(seg.moves)} moves, {len(seg.chunks)} chunks '
+          f'(gyro threshold {seg.gyro_thr:.4f} rad/s, accel {seg.accel_thr:.3f} m/s^2)')
+    t0 = int(data.imu.t_ns[0]) if data.imu.t_ns.size else 0
+    for m in seg.moves:
+        th = ' '.join(f'{v:+7.2f}' for v in m.theta_deg)
+        print(f'move {m.index:3d} {(m.onset_ns - t0) * 1e-9:8.3f} s  {m.duration_s:5.2f} s  '
+              f'theta [{th}] deg  {m.reason or "accepted"}')
+    return 0
+
+
+def _stats(args: argparse.Namespace) -> int:
+    from dataset_tools.stats import behaviour
+    theta, dx = [], []
+    with open(args.chunks, newline='') as f:
+        for row in csv.DictReader(f):
+            if row['valid'] in ('1', 'True') and row['dx'] not in ('', 'nan'):
+                theta.append((float(row['theta_x']), float(row['theta_y']),
+                              float(row['theta_z'])))
+                dx.append(float(row['dx']))
+    if len(dx) < 10:
+        print('too few target-present chunks for statistics', file=sys.stderr)
+        return 1
+    b = behaviour(np.asarray(theta), np.asarray(dx))
+    doc = {'n': b.n, 'rho': {a.axis: round(a.rho, 4) for a in b.axes}, 'axis': b.axis,
+           'sign': b.sign, 'dead_band': round(b.dead_band.dead_band, 4),
+           'bins': [{'lo': x.lo, 'hi': x.hi if math.isfinite(x.hi) else 'inf', 'n': x.n,
+                     'fraction': round(x.fraction, 4) if x.n else None} for x in b.bins]}
+    print(yaml.safe_dump(doc, sort_keys=False), end='')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog='rus_dataset', description=__doc__.split('\n')[0])
+    sub = p.add_subparsers(dest='command', required=True)
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument('corpus', type=Path, help='corpus directory (sessions/, mount.yaml)')
+        sp.add_argument('--workers', type=int, default=2, help='worker processes (default 2)')
+        sp.add_argument('--backend', default='onnx', help='segmenter: onnx, classical, torch')
+        sp.add_argument('--model', default=None, help='segmenter model file (default: shipped)')
+        sp.add_argument('--no-progress', action='store_true', help='no progress bars')
+
+    a = sub.add_parser('analyze', help='the whole pipeline')
+    common(a)
+    a.add_argument('--out', type=Path, default=Path('results'), help='output directory')
+    a.add_argument('--dimc', type=Path, default=None,
+                   help='DIMC parameter file (default <out>/dimc_demonstration.yaml)')
+    a.add_argument('--latency-ms', type=float, default=None,
+                   help='use this latency instead of estimating it')
+    a.set_defaults(fn=_analyze)
+    la = sub.add_parser('latency', help='pooled and per-session latency only')
+    common(la)
+    la.set_defaults(fn=_latency)
+    s = sub.add_parser('segment', help='stills, moves and chunks of one session bag')
+    s.add_argument('bag', type=Path)
+    s.add_argument('--mount', required=True, help='mount.yaml (or its corpus directory)')
+    s.set_defaults(fn=_segment)
+    st = sub.add_parser('stats', help='Fig. 2g statistics from a chunks.csv')
+    st.add_argument('chunks', type=Path)
+    st.set_defaults(fn=_stats)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if getattr(args, 'workers', 1) < 1:
+        print('--workers must be >= 1', file=sys.stderr)
+        return 2
+    from dataset_tools.corpus import CorpusError
+    try:
+        return args.fn(args)
+    except CorpusError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
