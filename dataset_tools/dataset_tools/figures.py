@@ -32,7 +32,7 @@ def fig_latency(result: Result, path: Path) -> None:
         ax.axvline(result.latency_ms, color='C3', ls='--', lw=1,
                    label=f'peak {result.latency_ms:.0f} ms')
     ax.set_xlabel('lag of gyro magnitude behind image change (ms)')
-    ax.set_ylabel('Spearman correlation')
+    ax.set_ylabel('correlation')
     ax.set_title(f'(e) image latency; thin: {len(result.session_curves)} sessions')
     ax.legend(fontsize=8, loc='lower right')
     fig.tight_layout()

@@ -7,8 +7,10 @@ the rotation accumulated between their content times: the box integral of the gy
     G_k(tau) = integral_{t_{k-1} - tau}^{t_k - tau} |omega(t) - b| dt,
 
 with ``b`` the session's gyro bias. ``tau`` is the lag that maximizes the correlation of ``c``
-with ``G(tau)``. The correlation is Spearman's (Pearson of ranks): image change saturates for
-large motions, and a rank correlation is indifferent to that monotone non-linearity.
+with ``G(tau)``. The correlation is Pearson's. (A rank correlation was tried: it is indifferent
+to the saturation of image change at large motion, but it weights the many still-frame pairs,
+whose order is noise, like the few that carry the motion, and its per-session peaks scattered
+~10x more on synthetic sessions: SD 20-26 ms against 2 ms.)
 
 Per session the curve ``r_s(tau)`` on a lag grid is kept with its sample count ``n_s``; the pooled
 curve is ``sum n_s r_s / sum n_s`` (the correlation of the per-session standardized series), so
@@ -57,10 +59,6 @@ class LatencyCurve:
         return peak_lag_ms(self.lags_ms, self.r)
 
 
-def _ranks(x: np.ndarray, axis: int = -1) -> np.ndarray:
-    return np.argsort(np.argsort(x, axis=axis, kind='stable'), axis=axis).astype(float)
-
-
 def gyro_bias(gyro: np.ndarray, quantile: float = 0.3) -> np.ndarray:
     """Median gyro over the quietest ``quantile`` of samples (rad/s): the still-time bias."""
     mag = np.linalg.norm(gyro, axis=1)
@@ -90,10 +88,8 @@ def session_curve(imu: ImuArrays, frames: FrameSeries,
     if ok.sum() < params.min_pairs:
         return None
     g = np.interp(b[:, ok], t_imu, cum) - np.interp(a[:, ok], t_imu, cum)
-    rc = _ranks(c[ok])
-    rg = _ranks(g, axis=1)
-    rc = rc - rc.mean()
-    rg = rg - rg.mean(axis=1, keepdims=True)
+    rc = c[ok] - c[ok].mean()
+    rg = g - g.mean(axis=1, keepdims=True)
     den = np.sqrt((rc ** 2).sum() * (rg ** 2).sum(axis=1))
     r = np.where(den > 0, (rg * rc[None, :]).sum(axis=1) / np.where(den > 0, den, 1.0), 0.0)
     return LatencyCurve(lags, r, int(ok.sum()))

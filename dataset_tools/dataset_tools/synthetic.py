@@ -167,20 +167,36 @@ def write_session(bag_dir: Path, truth_path: Path, p: SynthParams, session_seed:
     if not with_stills:
         # Continuous motion: sum of sines on every axis, never still.
         omega_p = 0.4 * np.sin(2 * np.pi * np.outer(t, [0.37, 0.51, 0.23]) + [0.0, 1.0, 2.0])
-    # Orientation: integrate the body rate (exact for the piecewise single-axis moves).
-    r_ep = np.empty(t.size, object)
-    cur = rot_p[0]
-    for k in range(t.size):
-        r_ep[k] = cur
-        cur = cur * Rotation.from_rotvec(omega_p[k] * dt)
+    # Orientation: R_EP(t) = R_EP(start of move) exp(s(t) theta) inside a move (the moves turn
+    # about one fixed body axis), constant in a still; vectorized per segment.
     r_ps = Rotation.from_matrix(r_ps)
     r_ps_inv = r_ps.inv()
-    quats = np.array([(r * r_ps).as_quat() for r in r_ep])           # R_ES = R_EP R_PS
+    if with_stills:
+        rotvec = np.zeros((t.size, 3))
+        base_idx = np.zeros(t.size, int)
+        starts = [rot_p[0]]
+        for i, m in enumerate(moves):
+            sel = seg == i
+            rotvec[sel] = np.radians(m.theta)[None, :] * s_all[sel][:, None]
+            after = t >= m.t1
+            starts.append(starts[-1] * Rotation.from_rotvec(np.radians(m.theta)))
+            base_idx[sel] = i
+            base_idx[after] = i + 1
+        r_base = Rotation.concatenate(starts)[base_idx]
+        r_ep = r_base * Rotation.from_rotvec(rotvec)
+    else:
+        steps = Rotation.from_rotvec(omega_p * dt)
+        r_list = [rot_p[0]]
+        for k in range(t.size - 1):
+            r_list.append(r_list[-1] * steps[k])
+        r_ep = Rotation.concatenate(r_list)
+    r_es = r_ep * r_ps                                   # R_ES = R_EP R_PS
+    quats = r_es.as_quat()
     gyro_s = r_ps_inv.apply(omega_p)
     bias = rng.normal(0.0, p.gyro_bias, 3)
     gyro_s = gyro_s + bias + rng.normal(0.0, p.gyro_noise, gyro_s.shape)
     g_e = np.array([0.0, 0.0, GRAVITY])
-    accel_s = np.array([(r * r_ps).inv().apply(g_e) for r in r_ep])
+    accel_s = r_es.inv().apply(g_e)
     accel_s += r_ps_inv.apply(pos_acc)                 # translation accel (probe frame ~ body)
     accel_s += rng.normal(0.0, p.accel_noise, accel_s.shape)
     # Image content: dx and texture shift at content time.
@@ -206,6 +222,7 @@ def write_session(bag_dir: Path, truth_path: Path, p: SynthParams, session_seed:
     tex = _texture(g, rng)
     pcol, prow = _polar_coords(g)
     blob_row, blob_r = 95.0, 18.0
+    noise = [rng.normal(0.0, 4.0, (g.samples, g.beams)).astype(np.float32) for _ in range(7)]
     frame_period = 1.0 / p.frame_hz
     stamps = np.arange(p.latency_s + 0.05, p.session_s, frame_period)
     stamps = stamps + rng.uniform(0.0, p.stamp_jitter_s, stamps.size)
@@ -252,7 +269,7 @@ def write_session(bag_dir: Path, truth_path: Path, p: SynthParams, session_seed:
                     xc = g.centre_col + dx_t[kc] * g.width_px
                     inside = (pcol - xc) ** 2 + (prow - blob_row) ** 2 < blob_r ** 2
                     base = np.where(inside, 18.0, base)
-                img = np.clip(base + rng.normal(0.0, 4.0, base.shape), 0, 255).astype(np.uint8)
+                img = np.clip(base + noise[k % len(noise)], 0, 255).astype(np.uint8)
                 w.write_raw(IMAGE_TOPIC, 'sensor_msgs/msg/Image', encode_image(ns, img), ns)
     doc = {'session_seed': session_seed, 't0_ns': t0_ns, 'latency_s': p.latency_s,
            'moves': truth_moves}
