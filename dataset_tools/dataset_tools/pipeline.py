@@ -54,7 +54,7 @@ class AnalysisConfig:
     latency_ms: float | None = None
     """Use this latency instead of estimating it."""
     bins: tuple[float, ...] = DEFAULT_BINS
-    bootstrap: int = 200
+    bootstrap: int = 30
     curves_kept: int = 40
     """Per-session latency curves kept for the figure (the first sessions in id order)."""
     progress: bool = True

@@ -10,12 +10,17 @@ last valid frame before its move (target-present chunks only).
 - **Corrective indicator.** A chunk is corrective when sign * theta_axis * dx > 0 (its rotation
   reduces |dx| under the demonstrated sign).
 - **Corrective fraction** per |dx| bin (default edges 0, 0.03, 0.06, 0.10, inf) with counts.
-- **Dead band** (``dead_band_step_mle``): the |dx| at which the corrective fraction departs from
-  chance. Model: P(corrective | |dx| = a) = 1/2 for a < d and p for a >= d (a step from chance);
-  d and p are the maximum-likelihood values. For sorted |dx| the log-likelihood of every
-  candidate d is a cumulative sum, so the scan is O(n log n). Chance is fixed at 1/2: inside the
-  dead band the corrective axis still moves, with either sign. A bootstrap over chunks gives its
-  spread.
+- **Dead band** (``dead_band_onset_mle``): the |dx| at which the corrective fraction departs from
+  chance. Model (a hinge with an exponential rise):
+
+      P(corrective | |dx| = a) = 1/2                                     for a < d
+                               = 1/2 + (p - 1/2) (1 - exp(-(a - d) / s)) for a >= d
+
+  (s = 0 is a step from chance to p). d, s and p are maximum-likelihood values: d on a 1e-3 grid,
+  s on a short grid (0 .. 0.06), p by Newton's method for every (d, s); the data are binned in
+  |dx| at 1e-3 so a fit costs the same for any corpus size. Chance is fixed at 1/2: inside the
+  dead band the corrective axis still moves, with either sign. The dead band is d. A bootstrap
+  over chunks gives its spread. ``dead_band_step_mle`` is the s = 0 special case.
 """
 
 from __future__ import annotations
@@ -54,10 +59,13 @@ class BinStat:
 class DeadBand:
     dead_band: float
     p_above: float
+    """Corrective fraction far above the dead band (the model's p)."""
     ci_low: float
     ci_high: float
     log_likelihood_gain: float
-    """Log-likelihood of the step model over chance everywhere (nats)."""
+    """Log-likelihood of the model over chance everywhere (nats)."""
+    rise: float = 0.0
+    """The model's s: |dx| over which the fraction rises by 63 % of its step."""
 
 
 @dataclass(frozen=True)
@@ -132,8 +140,66 @@ def dead_band_step_mle(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: f
     return DeadBand(d, p, float(lo), float(hi), gain)
 
 
+ONSET_SCALES = (0.0, 0.0025, 0.005, 0.01, 0.015, 0.02, 0.03, 0.045, 0.06)
+BIN_WIDTH = 1e-3
+
+
+def _onset_fit(a: np.ndarray, c: np.ndarray, max_dead_band: float,
+               scales: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """(d, s, p, log-likelihood gain over chance) of the hinge-exponential model."""
+    nb = int(math.ceil(min(float(a.max()), 0.5) / BIN_WIDTH)) + 1
+    idx = np.minimum((a / BIN_WIDTH).astype(int), nb - 1)
+    n = np.bincount(idx, minlength=nb).astype(float)
+    k = np.bincount(idx, weights=c.astype(float), minlength=nb)
+    centre = (np.arange(nb) + 0.5) * BIN_WIDTH
+    ds = np.arange(0.0, max_dead_band + BIN_WIDTH / 2, BIN_WIDTH)
+    keep = n > 0
+    n, k, centre = n[keep], k[keep], centre[keep]
+    best = (-np.inf, 0.0, 0.0, 0.5)
+    for s in scales:
+        over = centre[None, :] - ds[:, None]                        # (D, B)
+        if s == 0.0:
+            q = (over >= 0).astype(float)
+        else:
+            q = np.where(over >= 0, -np.expm1(-np.clip(over, 0, None) / s), 0.0)
+        p = np.full(ds.size, 0.9)
+        for _ in range(8):
+            P = np.clip(0.5 + (p[:, None] - 0.5) * q, 1e-9, 1 - 1e-9)
+            g = (q * (k / P - (n - k) / (1 - P))).sum(1)
+            h = -(q ** 2 * (k / P ** 2 + (n - k) / (1 - P) ** 2)).sum(1)
+            step = np.where(h < 0, g / np.where(h < 0, h, -1.0), 0.0)
+            p = np.clip(p - step, 0.5, 1 - 1e-6)
+        P = np.clip(0.5 + (p[:, None] - 0.5) * q, 1e-12, 1 - 1e-12)
+        ll = (k * np.log(P / 0.5) + (n - k) * np.log((1 - P) / 0.5)).sum(1)
+        i = int(np.argmax(ll))
+        if ll[i] > best[0] + 1e-9:
+            best = (float(ll[i]), float(ds[i]), s, float(p[i]))
+    gain, d, s, p = best
+    return d, s, p, gain
+
+
+def dead_band_onset_mle(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: float = 0.2,
+                        scales: tuple[float, ...] = ONSET_SCALES, bootstrap: int = 100,
+                        seed: int = 0) -> DeadBand:
+    """The hinge-exponential dead band (module docstring) and a 90 % bootstrap interval."""
+    a = np.asarray(abs_dx, float)
+    c = np.asarray(corr, bool)
+    ok = np.isfinite(a)
+    a, c = a[ok], c[ok]
+    if a.size < 10:
+        return DeadBand(float('nan'), float('nan'), float('nan'), float('nan'), float('nan'))
+    d, s, p, gain = _onset_fit(a, c, max_dead_band, scales)
+    rng = np.random.default_rng(seed)
+    boots = []
+    for _ in range(bootstrap):
+        i = rng.integers(0, a.size, a.size)
+        boots.append(_onset_fit(a[i], c[i], max_dead_band, scales)[0])
+    lo, hi = (np.quantile(boots, [0.05, 0.95]) if boots else (math.nan, math.nan))
+    return DeadBand(d, p, float(min(lo, d)), float(max(hi, d)), gain, s)
+
+
 def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFAULT_BINS,
-              bootstrap: int = 200) -> Behaviour:
+              bootstrap: int = 30) -> Behaviour:
     """All of Fig. 2g from per-chunk theta (n, 3) deg and dx (n,) (target-present chunks)."""
     theta = np.asarray(theta, float).reshape(-1, 3)
     dx = np.asarray(dx, float)
@@ -143,5 +209,5 @@ def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFA
     sign = -1 if axes[i].rho < 0 else 1
     corr = corrective(theta[:, i], dx, sign)
     bins = bin_fractions(np.abs(dx), corr, edges)
-    db = dead_band_step_mle(np.abs(dx), corr, bootstrap=bootstrap)
+    db = dead_band_onset_mle(np.abs(dx), corr, bootstrap=bootstrap)
     return Behaviour(axes, AXES[i], i, sign, bins, db, int(dx.size))

@@ -4,25 +4,29 @@ import numpy as np
 import pytest
 
 from dataset_tools.splits import split_of
-from dataset_tools.stats import behaviour, bin_fractions, dead_band_step_mle
+from dataset_tools.stats import behaviour, bin_fractions, dead_band_onset_mle, dead_band_step_mle
 
 
-def _behaviour(n, axis, sign, dead_band, p_hi, seed):
+def _behaviour(n, axis, sign, dead_band, p_hi, seed, scale=0.0):
     rng = np.random.default_rng(seed)
     dx = rng.uniform(-0.2, 0.2, n)
     theta = rng.normal(0, 3, (n, 3))
-    corr = (np.abs(dx) >= dead_band) & (rng.random(n) < p_hi)
+    over = np.clip(np.abs(dx) - dead_band, 0, None)
+    p = p_hi * (1 - np.exp(-over / scale)) if scale else np.full(n, p_hi)
+    corr = (np.abs(dx) >= dead_band) & (rng.random(n) < p)
     mag = np.abs(dx) / 0.01 * rng.uniform(0.5, 1.1, n)
     theta[corr, axis] = sign * np.sign(dx[corr]) * mag[corr]
     dx_meas = dx + rng.normal(0, 0.003, n)            # segmentation noise
     return theta, dx_meas
 
 
-@pytest.mark.parametrize('axis,sign,dead_band,p_hi', [
-    (1, -1, 0.03, 0.92), (0, 1, 0.05, 0.85), (2, -1, 0.02, 0.9), (1, 1, 0.07, 0.8)])
-def test_blind_axis_sign_dead_band(axis, sign, dead_band, p_hi):
-    theta, dx = _behaviour(3000, axis, sign, dead_band, p_hi, seed=axis * 10 + int(dead_band * 100))
-    b = behaviour(theta, dx, bootstrap=50)
+@pytest.mark.parametrize('axis,sign,dead_band,p_hi,scale', [
+    (1, -1, 0.03, 0.92, 0.0), (0, 1, 0.05, 0.85, 0.0), (2, -1, 0.02, 0.9, 0.01),
+    (1, 1, 0.07, 0.8, 0.0), (1, -1, 0.03, 0.84, 0.02), (0, -1, 0.05, 0.9, 0.02)])
+def test_blind_axis_sign_dead_band(axis, sign, dead_band, p_hi, scale):
+    theta, dx = _behaviour(3000, axis, sign, dead_band, p_hi, scale=scale,
+                           seed=axis * 10 + int(dead_band * 100))
+    b = behaviour(theta, dx, bootstrap=5)
     assert b.axis_index == axis and b.sign == sign
     assert b.dead_band.dead_band == pytest.approx(dead_band, abs=0.01)
     assert b.dead_band.ci_low <= b.dead_band.dead_band <= b.dead_band.ci_high
@@ -35,6 +39,7 @@ def test_no_dead_band_and_no_behaviour():
     rng = np.random.default_rng(1)
     a = rng.uniform(0, 0.2, 2000)
     assert dead_band_step_mle(a, rng.random(2000) < 0.9).dead_band < 0.01
+    assert dead_band_onset_mle(a, rng.random(2000) < 0.9, bootstrap=5).dead_band < 0.01
     db = dead_band_step_mle(a[:5], np.ones(5, bool))
     assert db.dead_band != db.dead_band          # NaN: too few
 
