@@ -85,7 +85,9 @@ def geodesic_deg(Ra: np.ndarray, Rb: np.ndarray) -> np.ndarray:
     """Geodesic angle (deg) between rotations: |log(Ra^T Rb)|, elementwise over (..., 3, 3)."""
     rel = np.swapaxes(np.asarray(Ra, float), -1, -2) @ np.asarray(Rb, float)
     c = (np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0
-    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+    v = np.stack([rel[..., 2, 1] - rel[..., 1, 2], rel[..., 0, 2] - rel[..., 2, 0],
+                  rel[..., 1, 0] - rel[..., 0, 1]], axis=-1) / 2.0
+    return np.degrees(np.arctan2(np.linalg.norm(v, axis=-1), c))   # exact near 0 and 180
 
 
 def project_so3(M: np.ndarray) -> np.ndarray:
@@ -671,8 +673,27 @@ def markdown(r: ValidationResult, command: str) -> str:
         lines.append('')
         lines.append(f'Simulation check: the estimated R_PS is {r.truth_R_PS_error_deg:.2f}° '
                      "from the simulator's hidden mount rotation.")
+        lines += ['', SIM_NOTE]
     lines += ['', f'Command: `{command}`', '']
     return '\n'.join(lines)
+
+
+SIM_NOTE = (
+    'Where the simulated numbers come from (sim_phantom/teleop_recording.py): the FR5 jogs the '
+    'probe in its tool frame (15 minimum-jerk moves with pauses, solved by the FR5 IK); the real '
+    'arm has 0.05° encoder zero offsets; the IMU (BNO085 residuals after its on-chip '
+    'calibration: gyro offset 1e-4 rad/s, noise 0.0025 rad/s, accelerometer offset 0.03 m/s², '
+    'noise 0.015 m/s², 1 % scale and cross-axis errors) sits at an unknown mount; its '
+    'magnetometer sees the earth field plus dipoles in the wrist and forearm housings and the '
+    "wrist drives' rotor magnets (0.05-0.2 A m², turning 100x faster than their joints). The "
+    'six-axis error is the sum of small terms (gyro offset -> heading drift, scale errors, '
+    "accelerometer errors -> tilt): the real recording's 2.52° includes effects this model "
+    "leaves out. The nine-axis error is the arm's field: without it (--no-distortion) the same "
+    'fusion is as good as the six-axis one. Translation integration is dominated by the '
+    "gravity left after the fused frame's tilt error (the filter leans towards the specific "
+    'force while the probe accelerates; 1 % accelerometer scale errors as it tilts): even an '
+    'error-free IMU gives ~30 mm at 5 s; with a zero-velocity update at the next still, '
+    'translation-only moves stay within a few millimetres.')
 
 
 def write_results(r: ValidationResult, out: Path, command: str) -> list[Path]:
@@ -733,19 +754,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--seed', type=int, default=0, help='seed of the simulated recording')
     ap.add_argument('--duration-s', type=float, default=None,
                     help='simulated recording length (default: the 84 s script)')
+    ap.add_argument('--no-distortion', action='store_true',
+                    help="simulate without the steel arm's magnetic field (the control case)")
     ap.add_argument('--keep-recording', type=Path, default=None,
                     help='where to keep the simulated bag (replaced); default: a temporary one')
     args = ap.parse_args(argv)
     bag = args.recording
     command = 'imu_validation' + ('' if args.seed == 0 else f' --seed {args.seed}') + (
-        '' if args.duration_s is None else f' --duration-s {args.duration_s:g}')
+        '' if args.duration_s is None else f' --duration-s {args.duration_s:g}') + (
+        ' --no-distortion' if args.no_distortion else '')
     with tempfile.TemporaryDirectory(prefix='imu_validation_') as tmp:
         if bag is None:
             from sim_phantom import teleop_recording as tr
             bag = args.keep_recording or Path(tmp) / 'recording'
             if bag.exists():
                 shutil.rmtree(bag)
-            tr.write_bag(tr.build_recording(tr.config_for(args.seed, args.duration_s)), bag)
+            tr.write_bag(tr.build_recording(tr.config_for(args.seed, args.duration_s,
+                                                          distortion=not args.no_distortion)), bag)
         else:
             command = f'imu_validation --recording {bag}'
         try:
