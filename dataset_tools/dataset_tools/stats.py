@@ -17,7 +17,9 @@ last valid frame before its move (target-present chunks only).
                                = 1/2 + (p - 1/2) (1 - exp(-(a - d) / s)) for a >= d
 
   (s = 0 is a step from chance to p). d, s and p are maximum-likelihood values: d on a 1e-3 grid,
-  s on a short grid (0 .. 0.06), p by Newton's method for every (d, s); the data are binned in
+  s on a short grid (0 .. 0.06), p by Newton's method for every (d, s); a graded rise (s > 0)
+  must beat the step by the BIC price of its extra parameter, ln(n) / 2 (without it, a few
+  hundred chunks of a sharp step let d slide low with a spurious slow rise); the data are binned in
   |dx| at 1e-3 so a fit costs the same for any corpus size. Chance is fixed at 1/2: inside the
   dead band the corrective axis still moves, with either sign. The dead band is d. A bootstrap
   over chunks gives its spread. ``dead_band_step_mle`` is the s = 0 special case.
@@ -155,6 +157,7 @@ def _onset_fit(a: np.ndarray, c: np.ndarray, max_dead_band: float,
     ds = np.arange(0.0, max_dead_band + BIN_WIDTH / 2, BIN_WIDTH)
     keep = n > 0
     n, k, centre = n[keep], k[keep], centre[keep]
+    penalty = 0.5 * math.log(max(a.size, 2))         # BIC price of the rise parameter s
     best = (-np.inf, 0.0, 0.0, 0.5)
     for s in scales:
         over = centre[None, :] - ds[:, None]                        # (D, B)
@@ -171,6 +174,8 @@ def _onset_fit(a: np.ndarray, c: np.ndarray, max_dead_band: float,
             p = np.clip(p - step, 0.5, 1 - 1e-6)
         P = np.clip(0.5 + (p[:, None] - 0.5) * q, 1e-12, 1 - 1e-12)
         ll = (k * np.log(P / 0.5) + (n - k) * np.log((1 - P) / 0.5)).sum(1)
+        if s > 0.0:
+            ll = ll - penalty
         i = int(np.argmax(ll))
         if ll[i] > best[0] + 1e-9:
             best = (float(ll[i]), float(ds[i]), s, float(p[i]))
