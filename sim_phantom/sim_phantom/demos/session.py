@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from sim_phantom.demos.params import DemoConfig
 from sim_phantom.demos.trajectory import Move, Trajectory, Tremor, relative_rotvec_deg
@@ -23,6 +24,8 @@ from sim_phantom.ultrasound import BModeSynthesizer, ConvexProbe, UsScene
 
 CHUNK_NS = 1_600_000_000
 """Chunk rule: an accepted still-to-still interval of duration d yields ceil(d / 1.6 s) chunks."""
+SPECKLE_STEP_DEG = 0.3
+SPECKLE_STEP_M = 0.0005
 BASE_R = np.diag([1.0, -1.0, -1.0])
 """Upright probe over the surface: probe x = world x, probe z = beam down (world -z)."""
 
@@ -110,7 +113,6 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
     centre = np.array([float(r_phantom.uniform(*ph.lateral_m)),
                        float(r_phantom.normal(0.0, ph.elevation_sd_m)), -depth])
     force = float(r_phantom.uniform(*ph.force_n))
-    from scipy.spatial.transform import Rotation
     start_rv = r_phantom.normal(0.0, 1.0, 3) * np.array([1.5, 2.0, 4.0])
     R0 = BASE_R @ Rotation.from_rotvec(np.radians(start_rv)).as_matrix()
     traj = Trajectory(R0, np.zeros(3), op.pivot_height_m, op.ramp_fraction,
@@ -126,6 +128,11 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
     grid = np.maximum.accumulate(grid)
     frames: list[np.ndarray] = []
     frame_truth: list[dict[str, Any]] = []
+    # Speckle is fixed to the tissue: it decorrelates as the probe moves, not with time. The
+    # synthesizer draws fresh speckle per frame index, so the index advances only when the
+    # probe has turned or slid by more than ``SPECKLE_STEP_*`` since the last redraw (a held
+    # probe gives identical frames; a moving one changes every frame).
+    speckle = {'index': 0, 'R': None, 'p': None}
 
     def render_until(t_ns: int) -> None:
         while len(frames) < max_frames and grid[len(frames)] <= t_ns:
@@ -134,10 +141,18 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
             R, p = traj.pose(np.array([content]))
             T = np.eye(4)
             T[:3, :3], T[:3, 3] = R[0], p[0]
-            f = synth.render(UsScene(T, 0.0, centre, radii, force, content), k)
+            if speckle['R'] is None:
+                speckle['R'], speckle['p'] = R[0], p[0]
+            turned = np.degrees(np.linalg.norm(
+                Rotation.from_matrix(speckle['R'].T @ R[0]).as_rotvec()))
+            if turned > SPECKLE_STEP_DEG or np.linalg.norm(p[0] - speckle['p']) > SPECKLE_STEP_M:
+                speckle['index'] += 1
+                speckle['R'], speckle['p'] = R[0], p[0]
+            f = synth.render(UsScene(T, 0.0, centre, radii, force, content), speckle['index'])
             frames.append(np.ascontiguousarray(f.polar.T))
             info = percept(f.mask, f.coupling, f.coupled)
-            info.update(stamp_rel_ns=int(grid[k]), content_rel_ns=content)
+            info.update(stamp_rel_ns=int(grid[k]), content_rel_ns=content,
+                        speckle_index=speckle['index'])
             frame_truth.append(info)
 
     # --- the operator's loop ----------------------------------------------------------------
@@ -268,7 +283,8 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
         'moves': moves,
         'frames': [{'stamp_ns': t0 + f['stamp_rel_ns'], 'content_ns': t0 + f['content_rel_ns'],
                     'dx': f['dx'], 'area': f['area'], 'visible': f['visible'],
-                    'valid': f['valid'], 'gate': f['gate'], 'coupling': f['coupling']}
+                    'valid': f['valid'], 'gate': f['gate'], 'coupling': f['coupling'],
+                    'speckle_index': f['speckle_index']}
                    for f in frame_truth],
     }
     return SessionData(
