@@ -82,7 +82,7 @@ def main() -> int:
               f'{c["chunks"]} chunks: wall {r["wall_s"]:.1f} s (cpu {r["cpu_s"]:.1f} s), '
               f'peak RSS parent {r["parent_rss_mb"]:.0f} MB, worker {r["worker_rss_mb"]:.0f} MB;'
               f' latency {r["latency_ms"]:.1f} ms, axis {r["axis"]} sign {r["sign"]}, '
-              f'dead band {r["dead_band"]:.3f}')
+              f'dead band {r["dead_band"] if r["dead_band"] is None else round(r["dead_band"], 3)}')
     if len(rows) > 1:
         a, b = rows[0], rows[-1]
         print(f'{b["repeat"]}x / {a["repeat"]}x: wall {b["wall_s"] / a["wall_s"]:.2f}, '
