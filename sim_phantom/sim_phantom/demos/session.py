@@ -24,8 +24,8 @@ from sim_phantom.ultrasound import BModeSynthesizer, ConvexProbe, UsScene
 
 CHUNK_NS = 1_600_000_000
 """Chunk rule: an accepted still-to-still interval of duration d yields ceil(d / 1.6 s) chunks."""
-SPECKLE_STEP_DEG = 0.3
-SPECKLE_STEP_M = 0.0005
+SPECKLE_STEP_DEG = 0.02
+SPECKLE_STEP_M = 0.0001
 BASE_R = np.diag([1.0, -1.0, -1.0])
 """Upright probe over the surface: probe x = world x, probe z = beam down (world -z)."""
 
@@ -130,8 +130,9 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
     frame_truth: list[dict[str, Any]] = []
     # Speckle is fixed to the tissue: it decorrelates as the probe moves, not with time. The
     # synthesizer draws fresh speckle per frame index, so the index advances only when the
-    # probe has turned or slid by more than ``SPECKLE_STEP_*`` since the last redraw (a held
-    # probe gives identical frames; a moving one changes every frame).
+    # hand's deliberate pose (tremor aside) has turned or slid by more than ``SPECKLE_STEP_*``
+    # since the last redraw (a held probe gives near-identical frames, a moving one changes
+    # every frame from the first frame after the move starts).
     speckle = {'index': 0, 'R': None, 'p': None}
 
     def render_until(t_ns: int) -> None:
@@ -141,13 +142,14 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
             R, p = traj.pose(np.array([content]))
             T = np.eye(4)
             T[:3, :3], T[:3, 3] = R[0], p[0]
+            Rn, pn = traj.nominal(np.array([content]))
             if speckle['R'] is None:
-                speckle['R'], speckle['p'] = R[0], p[0]
+                speckle['R'], speckle['p'] = Rn[0], pn[0]
             turned = np.degrees(np.linalg.norm(
-                Rotation.from_matrix(speckle['R'].T @ R[0]).as_rotvec()))
-            if turned > SPECKLE_STEP_DEG or np.linalg.norm(p[0] - speckle['p']) > SPECKLE_STEP_M:
+                Rotation.from_matrix(speckle['R'].T @ Rn[0]).as_rotvec()))
+            if turned > SPECKLE_STEP_DEG or np.linalg.norm(pn[0] - speckle['p']) > SPECKLE_STEP_M:
                 speckle['index'] += 1
-                speckle['R'], speckle['p'] = R[0], p[0]
+                speckle['R'], speckle['p'] = Rn[0], pn[0]
             f = synth.render(UsScene(T, 0.0, centre, radii, force, content), speckle['index'])
             frames.append(np.ascontiguousarray(f.polar.T))
             info = percept(f.mask, f.coupling, f.coupled)

@@ -11,7 +11,8 @@ operator:
   dead_band: 0.02
   p_corrective_max: 0.8
   corrective_scale: 0.02
-  gain_per_deg: 0.012
+  gain_per_deg: 0.006
+  correction_noise_deg: 1.5
   pivot_height_m: 0.15
   random_rot_sd_deg: [2.0, 3.0, 3.0]
   still_min_s: 0.5
