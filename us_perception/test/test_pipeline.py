@@ -47,7 +47,9 @@ def test_sector_input_gives_the_features_of_polar_input(converter, render, centr
     b = _pipeline(converter, layout='sector').process(converter.convert(polar)).features
     assert b.valid and b.dx == pytest.approx(a.dx, abs=1e-3)
     assert b.area == pytest.approx(a.area, rel=0.01)
-    assert b.coupling_quality == pytest.approx(a.coupling_quality, abs=0.03)
+    # Resampling the sector back to beams smooths the speckle, which lowers the percentile: a
+    # scanner that sends sector images needs coupling_reference_gray calibrated on them (README).
+    assert b.coupling_quality == pytest.approx(a.coupling_quality, abs=0.1)
 
 
 @pytest.mark.parametrize('frame', [np.zeros((192, 256), np.uint8), np.zeros((512, 128), np.int8)])
