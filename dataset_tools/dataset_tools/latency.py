@@ -7,7 +7,19 @@ the rotation accumulated between their content times: the box integral of the gy
     G_k(tau) = integral_{t_{k-1} - tau}^{t_k - tau} |omega(t) - b| dt,
 
 with ``b`` the session's gyro bias. ``tau`` is the lag that maximizes the correlation of ``c``
-with ``G(tau)``. The correlation is Pearson's. (A rank correlation was tried: it is indifferent
+with ``G(tau)``.
+
+**Edge-keyed variant (the pipeline's).** Tissue-fixed speckle makes image change step-shaped: a
+frame changes as a whole when the probe moved since the last one and barely otherwise, whatever
+the speed. Against a smooth gyro box integral such a step correlates over a broad plateau, and
+the slow ramps at move ends bias the peak. The pipeline therefore replaces |omega - b| by the
+indicator of the segmented moves (1 between a move's fitted onset and offset, 0 elsewhere):
+``G_k(tau)`` is then the fraction of frame k's content interval spent moving, a step series
+whose edges are the move onsets and ends, and the correlation peaks sharply where the image
+steps line up with them. The onset and end of image change lag the fitted edges by the same
+amount (the model's ramps are symmetric), so the peak is not biased by it.
+
+The correlation is Pearson's. (A rank correlation was tried: it is indifferent
 to the saturation of image change at large motion, but it weights the many still-frame pairs,
 whose order is noise, like the few that carry the motion, and its per-session peaks scattered
 ~10x more on synthetic sessions: SD 20-26 ms against 2 ms.)
@@ -69,13 +81,23 @@ def gyro_bias(gyro: np.ndarray, quantile: float = 0.3) -> np.ndarray:
 
 
 def session_curve(imu: ImuArrays, frames: FrameSeries,
-                  params: LatencyParams = LatencyParams()) -> LatencyCurve | None:
-    """The correlation curve of one session, or None if it has too few usable frame pairs."""
+                  params: LatencyParams = LatencyParams(),
+                  moves: list[tuple[int, int]] | None = None) -> LatencyCurve | None:
+    """The correlation curve of one session, or None if it has too few usable frame pairs.
+
+    With ``moves`` ((onset_ns, offset_ns) of the segmented moves), the motion series is the
+    fraction of each frame pair's content interval that lies inside a move (the edge-keyed
+    estimator, module docstring); without, the box integral of the gyro magnitude."""
     lags = params.lags_ms
     if imu.t_ns.size < 2 or frames.t_ns.size < 2:
         return None
     t_imu = (imu.t_ns - imu.t_ns[0]) * 1e-9
-    mag = np.linalg.norm(imu.gyro - gyro_bias(imu.gyro), axis=1)
+    if moves is None:
+        mag = np.linalg.norm(imu.gyro - gyro_bias(imu.gyro), axis=1)
+    else:
+        mag = np.zeros(t_imu.size)
+        for on, off in moves:
+            mag[(imu.t_ns >= on) & (imu.t_ns <= off)] = 1.0
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (mag[1:] + mag[:-1]) * np.diff(t_imu))])
     t_fr = (frames.t_ns - imu.t_ns[0]) * 1e-9
     c = frames.change[1:]

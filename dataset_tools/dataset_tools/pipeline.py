@@ -164,8 +164,9 @@ def stage1(ref: SessionRef, r_ps: np.ndarray, config: AnalysisConfig, work: Path
         return _skip(ref, 'no_frames', **base)
     if data.imu.t_ns.size < 10:
         return _skip(ref, 'no_imu', **base)
-    curve = session_curve(data.imu, data.frames, config.latency)
     seg = segment(data.imu, r_ps, config.segment)
+    curve = session_curve(data.imu, data.frames, config.latency,
+                          moves=[(m.onset_ns, m.offset_ns) for m in seg.moves])
     if not seg.stills:
         return _skip(ref, 'no_stills', **base)
     accepted = [m for m in seg.moves if m.accepted]
@@ -197,9 +198,22 @@ def _extractor(config: AnalysisConfig) -> FeatureExtractor:
     return _EXTRACTORS[key]
 
 
+class MoveRecord(NamedTuple):
+    """A move's label (Eq. 1 between its anchors, deg) with the features before it: the unit of
+    the corrective fraction and the dead band (chunks of one move share its dx)."""
+
+    session: str
+    move: int
+    theta: tuple[float, float, float]
+    dx: float
+    valid: bool
+
+
 def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
-           extractor: FeatureExtractor | None = None) -> list[ChunkRecord]:
-    """Pre-move frames and features of one parked session's accepted moves -> chunk rows."""
+           extractor: FeatureExtractor | None = None
+           ) -> tuple[list[ChunkRecord], list[MoveRecord]]:
+    """Pre-move frames and features of one parked session's accepted moves -> chunk rows and
+    move rows."""
     with open(_park(work, ref.id), 'rb') as f:
         moves, chunks, t_fr = pickle.load(f)
     _park(work, ref.id).unlink()
@@ -249,7 +263,9 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
                                 by_index[c.move].duration_s, *c.theta_deg, feat.dx, feat.area,
                                 feat.largest_component_fraction, feat.coupling_quality,
                                 feat.valid, feat.gate_reason, feat.stamp_ns, n, a, b))
-    return rows
+    move_rows = [MoveRecord(ref.id, m.index, m.theta_deg, per_move[m.index][0].dx,
+                            per_move[m.index][0].valid) for m in moves]
+    return rows, move_rows
 
 
 def _merge(windows: list[tuple[int, int]]) -> list[tuple[int, int]]:
@@ -268,7 +284,7 @@ def _stage1_task(args: tuple) -> Stage1:
     return stage1(*args)
 
 
-def _stage2_task(args: tuple) -> tuple[str, list[ChunkRecord] | str]:
+def _stage2_task(args: tuple) -> tuple[str, tuple[list[ChunkRecord], list[MoveRecord]] | str]:
     ref = args[0]
     try:
         return ref.id, stage2(*args)
@@ -344,6 +360,8 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
         used = [ref for ref in refs if reports[ref.id].used]
         theta: list[tuple[float, float, float]] = []
         dxs: list[float] = []
+        m_theta: list[tuple[float, float, float]] = []
+        m_dx: list[float] = []
         durations: dict[tuple[str, int], float] = {}
         counts = dict(chunks=0, target_chunks=0)
         csv_file = open(out_dir / 'chunks.csv', 'w', newline='') if out_dir else None
@@ -352,11 +370,16 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
             if writer:
                 writer.writerow(CHUNK_FIELDS)
             tasks2 = [(ref, tau_ns, config, work) for ref in used]
-            for sid, rows in _map(_stage2_task, tasks2, config.workers,
-                                  'stage 2: frames, features', config.progress):
-                if isinstance(rows, str):
-                    reports[sid] = _replace(reports[sid], status='skipped', reason=rows)
+            for sid, got in _map(_stage2_task, tasks2, config.workers,
+                                 'stage 2: frames, features', config.progress):
+                if isinstance(got, str):
+                    reports[sid] = _replace(reports[sid], status='skipped', reason=got)
                     continue
+                rows, mrows = got
+                for m in mrows:
+                    if m.valid and math.isfinite(m.dx):
+                        m_theta.append(m.theta)
+                        m_dx.append(m.dx)
                 n_target = 0
                 for r in rows:
                     counts['chunks'] += 1
@@ -379,7 +402,8 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
                   sessions_truncated=sum(r.status == 'truncated' for r in ordered),
                   frames=sum(r.frames for r in ok), moves=sum(r.accepted_moves for r in ok),
                   latency_sessions=pooled.sessions)
-    beh = behaviour(np.asarray(theta), np.asarray(dxs), config.bins, config.bootstrap) \
+    beh = behaviour(np.asarray(theta), np.asarray(dxs), config.bins, config.bootstrap,
+                    move_theta=np.asarray(m_theta), move_dx=np.asarray(m_dx)) \
         if len(dxs) >= 10 else None
     result = Result(tau_ms, pooled_curve, curves, ordered, beh, counts,
                     np.fromiter(durations.values(), float, len(durations)), out_dir)

@@ -1,31 +1,39 @@
 """Still-move-still segmentation, relative-rotation labels (Eq. 1) and 1.6 s chunks.
 
-Stills (paper Sec. III-B): a sample is still when, in the ``window_s`` (0.30 s) window centred on
-it, both
+**Stills** (paper Sec. III-B). The statistic is the magnitude of the mean bias-free rate over the
+``window_s`` (0.30 s) window centred on each sample, g = |mean(omega - b)| (rad/s): a hand
+rotation is coherent over 0.3 s, white gyro noise averages out. A sample is a still candidate
+when g < the session's threshold (``noise_factor`` x its 10th percentile, clipped to
+``gyro_thr_rad_s`` .. ``gyro_max_thr_rad_s``) and the accelerometer variation (norm of the
+per-axis SDs over the window) is below a generous guard (it only vetoes shocks). Candidate runs
+shorter than ``min_still_s`` are dropped.
 
-- the magnitude of the mean bias-free rate, |mean(omega - b)|, is below ``gyro_thr`` (rad/s): a
-  hand rotation is coherent over 0.3 s, while the white gyro noise averages out (with 60 samples
-  its floor is ~0.1 of the per-sample noise, where a mean of |omega - b| would sit at ~1.6x it),
-  so slow tails of a move, which still carry rotation, are not taken for stills; and
-- the accelerometer variation, the norm of the per-axis standard deviations, is below
-  ``accel_thr`` (m/s^2) (it sees translations and, through gravity, rotations).
+Hand tremor (1-4 Hz, ~0.05 deg) makes the 0.3 s statistic of a held probe overlap that of a slow
+move, so two checks over longer spans follow, both on the integrated rate (orientation):
 
-Each threshold is raised to ``noise_factor`` (``accel_noise_factor``) times the session's quiet
-level (the 10th percentile of its statistic) for a noisier IMU, but never above ``gyro_max_thr``
-(``accel_max_thr``): a session that is never still must not call its slowest motion a still.
-Still runs shorter than ``min_still_s`` are not stills.
+- **tremor is not a move**: a gap between two still runs whose bracketing orientations (each the
+  mean over the run) differ by less than ``min_rotation_deg`` is no move: the runs are joined;
+- **a dip is not a still**: a run whose orientation drifts over its span (extended by half a
+  window each side) faster than ``drift_thr_rad_s`` (least-squares slope; tremor averages out
+  over >= 0.4 s, a move does not) lies inside a slow move and is dropped.
 
-Moves are the gaps between consecutive stills. Their anchors ``a`` (the last still sample before)
-and ``b`` (the first after) lie inside stills, so the label ``theta_ab`` (Eq. 1) is insensitive to
-where exactly the motion starts. The window widens the gap by about half a window on each side,
-so the move's own extent (onset, offset) is the first and last sample inside the gap whose
-``onset_window_s`` (50 ms) |mean(omega - b)| exceeds ``onset_fraction`` of the gyro threshold;
-a gap with no such sample (a pure translation) keeps the anchors. Accepted moves last
-``min_move_s`` .. ``max_move_s`` (0.15 .. 8.0 s).
+Moves are the gaps between consecutive stills, with anchors ``a`` (the last sample of the still
+before) and ``b`` (the first of the still after): the label theta_ab (Eq. 1) is insensitive to
+where exactly the motion starts.
 
-Chunks: an accepted move of duration d yields ceil(d / chunk_s) chunks covering [onset, offset];
-chunk j's label is Eq. (1) over its span, with the first chunk starting at anchor ``a`` and the
-last ending at anchor ``b`` (so the chunk labels compose to the move's label).
+**Move extent.** Hand motion starts and ends smoothly, so any threshold on rate or angle finds the
+onset late and the end early (tens to hundreds of ms), which shortens moves (the chunk count
+falls) and shifts chunk edges (the per-chunk labels change). The onset and offset are instead
+fitted: the rotation along the move's own axis (the integrated rate projected on the direction
+between the two stills' orientations) is fitted by least squares with a smooth-move profile,
+velocity rising as a raised cosine over a fraction r of the move, constant, then falling
+symmetrically (r = 0.5 is a bell close to minimum jerk), with onset, duration, r, amplitude and
+offset free. Accepted moves last ``min_move_s`` .. ``max_move_s`` (0.15 .. 8.0 s).
+
+**Chunks**: an accepted move of duration d yields ceil(d / chunk_s) chunks; chunk j covers
+[onset + j chunk_s, min(onset + (j + 1) chunk_s, offset)], except that the first starts at anchor
+``a`` and the last ends at anchor ``b`` (so the chunk labels compose to the move's label; the
+extra spans are still).
 
 Eq. (1): theta_ab = log(R_PS R_ES(t_a)^T R_ES(t_b) R_PS^T)^vee in degrees, probe frame
 (x lateral, y elevational, z beam).
@@ -38,6 +46,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
 from dataset_tools.corpus import ImuArrays
@@ -47,17 +56,16 @@ from dataset_tools.latency import gyro_bias
 @dataclass(frozen=True)
 class SegmentParams:
     window_s: float = 0.30
-    gyro_thr_rad_s: float = 0.006
-    accel_thr_m_s2: float = 0.06
-    noise_factor: float = 3.0
-    accel_noise_factor: float = 1.5
+    gyro_thr_rad_s: float = 0.012
+    noise_factor: float = 2.0
     gyro_max_thr_rad_s: float = 0.03
-    accel_max_thr_m_s2: float = 0.25
-    """The accelerometer statistic's quiet level is the sensor noise itself (not ~0), so its
-    threshold sits closer to it."""
-    onset_window_s: float = 0.05
-    onset_fraction: float = 0.5
+    accel_thr_m_s2: float = 0.4
+    """Guard only: the accelerometer SD of a held probe is its noise (~0.06 m/s^2)."""
     min_still_s: float = 0.05
+    min_rotation_deg: float = 0.5
+    drift_thr_rad_s: float = 0.012
+    fit_rate_hz: float = 50.0
+    """The move-extent fit runs on the integrated rate resampled to this rate."""
     min_move_s: float = 0.15
     max_move_s: float = 8.0
     chunk_s: float = 1.6
@@ -71,8 +79,9 @@ class SegmentParams:
 
 
 class Move(NamedTuple):
-    """A still-to-still interval. Times are IMU stamps (int ns). ``theta_deg``: Eq. (1) between
-    the anchors. ``reason``: '' if accepted, else 'short' or 'long'."""
+    """A still-to-still interval. Times are IMU stamps (int ns). ``onset_ns``/``offset_ns``: the
+    fitted motion extent; ``theta_deg``: Eq. (1) between the anchors. ``reason``: '' if accepted,
+    else 'short' or 'long'."""
 
     index: int
     anchor_a_ns: int
@@ -133,13 +142,62 @@ def relative_rotation_deg(r_ps: np.ndarray, quat_a: np.ndarray, quat_b: np.ndarr
     return rel.as_rotvec(degrees=True)
 
 
+def smooth_profile(x: np.ndarray, r: float) -> np.ndarray:
+    """Normalized travel 0 -> 1 over x in [0, 1] (clipped) of the smooth-move model: velocity a
+    raised cosine over [0, r], constant, a raised cosine down over [1 - r, 1]."""
+    x = np.clip(x, 0.0, 1.0)
+    r = min(max(r, 1e-3), 0.5)
+
+    def ramp(u: np.ndarray) -> np.ndarray:           # integral of the rising ramp, u in [0, r]
+        return u / 2.0 - r / (2.0 * math.pi) * np.sin(math.pi * u / r)
+
+    out = np.where(x < r, ramp(x), r / 2.0 + (x - r))
+    out = np.where(x > 1.0 - r, (1.0 - r) - ramp(1.0 - x), out)
+    return out / (1.0 - r)
+
+
+def fit_extent(t_s: np.ndarray, p: np.ndarray, on0: float, off0: float,
+               ramp: float | None = None) -> tuple[float, float, float]:
+    """(onset, offset, ramp fraction) in s of the smooth-move model fitted by least squares to
+    travel ``p`` (rad) at ``t_s`` (with a constant and a linear drift: gyro bias error);
+    initial guesses ``on0`` < ``off0``. ``ramp`` given: the ramp fraction is held at it."""
+    span = max(off0 - on0, 0.05)
+    tm = float(t_s.mean())
+    free_r = ramp is None
+
+    def resid(q: np.ndarray) -> np.ndarray:
+        if free_r:
+            on, dur, r, amp, c0, c1 = q
+        else:
+            on, dur, amp, c0, c1 = q
+            r = ramp
+        return c0 + c1 * (t_s - tm) + amp * smooth_profile((t_s - on) / max(dur, 1e-3), r) - p
+
+    amp0 = float(p[-5:].mean() - p[:5].mean()) if p.size >= 10 else float(p[-1] - p[0])
+    q0 = [on0, span, 0.2, amp0, float(p[:5].mean()), 0.0]
+    lo = [t_s[0] - 0.5, 0.02, 0.02, -np.inf, -np.inf, -np.inf]
+    hi = [t_s[-1], t_s[-1] - t_s[0] + 1.0, 0.5, np.inf, np.inf, np.inf]
+    xs = [0.1, 0.1, 0.1, 1e-2, 1e-2, 1e-2]
+    if not free_r:
+        for v in (q0, lo, hi, xs):
+            del v[2]
+    q0a = np.clip(np.array(q0), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+    try:
+        sol = least_squares(resid, q0a, bounds=(lo, hi), x_scale=xs, max_nfev=200)
+    except (ValueError, np.linalg.LinAlgError):
+        return on0, off0, float(ramp or math.nan)
+    on, dur = float(sol.x[0]), float(sol.x[1])
+    return on, on + dur, float(sol.x[2]) if free_r else float(ramp)
+
+
 def segment(imu: ImuArrays, r_ps: np.ndarray,
             params: SegmentParams = SegmentParams()) -> Segmentation:
     """Stills, moves and chunks of one session's IMU."""
     n = imu.t_ns.size
     if n < 3:
         return Segmentation(np.zeros(n, bool), [], [], [], math.nan, math.nan)
-    dt = float(np.median(np.diff(imu.t_ns))) * 1e-9
+    t = imu.t_ns
+    dt = float(np.median(np.diff(t))) * 1e-9
     w = max(3, int(round(params.window_s / dt)))
     rate = imu.gyro - gyro_bias(imu.gyro)
     g_stat = np.linalg.norm(_moving_mean(rate, w), axis=1)
@@ -148,38 +206,62 @@ def segment(imu: ImuArrays, r_ps: np.ndarray,
     a_stat = np.sqrt(np.clip(m2 - m1 ** 2, 0.0, None).sum(axis=1))
     g_thr = float(np.clip(params.noise_factor * np.quantile(g_stat, 0.1),
                           params.gyro_thr_rad_s, params.gyro_max_thr_rad_s))
-    a_thr = float(np.clip(params.accel_noise_factor * np.quantile(a_stat, 0.1),
-                          params.accel_thr_m_s2, params.accel_max_thr_m_s2))
+    a_thr = params.accel_thr_m_s2
     still = (g_stat < g_thr) & (a_stat < a_thr)
     min_still = max(1, int(round(params.min_still_s / dt)))
     runs = [r for r in _runs(still) if r[1] - r[0] + 1 >= min_still]
+    # Orientation (small-angle, sensor frame) by integrating the bias-free rate.
+    t_s = (t - t[0]) * 1e-9
+    phi = np.concatenate([np.zeros((1, 3)), np.cumsum(0.5 * (rate[1:] + rate[:-1])
+                                                      * np.diff(t_s)[:, None], axis=0)])
+    half = w // 2
+    runs = _drop_drifting(runs, t_s, phi, half, params.drift_thr_rad_s)
+    runs = _join_tremor(runs, phi, math.radians(params.min_rotation_deg))
     mask = np.zeros(n, bool)
     for s, e in runs:
         mask[s:e + 1] = True
-    onset_stat = np.linalg.norm(
-        _moving_mean(rate, max(1, int(round(params.onset_window_s / dt)))), axis=1)
     moves: list[Move] = []
     chunks: list[Chunk] = []
-    t = imu.t_ns
+    step = max(1, int(round(1.0 / (params.fit_rate_hz * dt))))
+    # Per gap: the travel along the move's axis, then the extent fit. The hand's ramp fraction
+    # is an operator trait: a first pass fits it per move, the session's median (over moves of
+    # >= 2 deg, where the ramps are visible above tremor) is then held for every move.
+    gaps = []
     for k in range(len(runs) - 1):
-        ia, ib = runs[k][1], runs[k + 1][0]
-        active = np.flatnonzero(onset_stat[ia + 1:ib] > params.onset_fraction * g_thr)
-        if active.size:
-            i_on, i_off = ia + 1 + int(active[0]), ia + 1 + int(active[-1])
-        else:
-            i_on, i_off = ia, ib
-        dur = (int(t[i_off]) - int(t[i_on])) * 1e-9
+        (sa, ia), (ib, eb) = runs[k], runs[k + 1]
+        d = phi[ib:eb + 1].mean(axis=0) - phi[sa:ia + 1].mean(axis=0)
+        if np.linalg.norm(d) == 0:
+            gaps.append((k, None, None))
+            continue
+        lo, hi = max(sa, ia - 2 * w), min(eb, ib + 2 * w)
+        sl = slice(lo, hi + 1, step)
+        p = (phi[sl] - phi[sa:ia + 1].mean(axis=0)) @ (d / np.linalg.norm(d))
+        gaps.append((k, t_s[sl], p))
+    ramps = [fit_extent(ts_, p, t_s[runs[k][1]], t_s[runs[k + 1][0]])[2]
+             for k, ts_, p in gaps if p is not None and abs(p[-1]) > math.radians(2.0)]
+    ramp = float(np.median(ramps)) if ramps else 0.25
+    for k, ts_, p in gaps:
+        (sa, ia), (ib, eb) = runs[k], runs[k + 1]
+        i_on, i_off = ia, ib
+        if p is not None:
+            on, off, _ = fit_extent(ts_, p, t_s[ia], t_s[ib], ramp)
+            on = min(max(on, t_s[sa]), t_s[ib])
+            off = min(max(off, on), t_s[eb])
+            i_on = min(int(np.searchsorted(t_s, on)), n - 1)
+            i_off = min(int(np.searchsorted(t_s, off)), n - 1)
+        on_ns, off_ns = int(t[i_on]), int(t[i_off])
+        dur = (off_ns - on_ns) * 1e-9
         reason = 'short' if dur < params.min_move_s else 'long' if dur > params.max_move_s else ''
         theta = relative_rotation_deg(r_ps, imu.quat[ia], imu.quat[ib])[0]
-        mv = Move(len(moves), int(t[ia]), int(t[i_on]), int(t[i_off]), int(t[ib]), dur,
+        mv = Move(len(moves), int(t[ia]), on_ns, off_ns, int(t[ib]), dur,
                   tuple(float(v) for v in theta), reason)
         moves.append(mv)
         if reason:
             continue
         n_chunks = max(1, math.ceil(dur / params.chunk_s - 1e-9))
-        bounds = [int(t[i_on]) + int(round(j * params.chunk_s * 1e9)) for j in range(n_chunks)]
-        starts_ns = [int(t[ia])] + bounds[1:]
-        ends_ns = bounds[1:] + [int(t[ib])]
+        bounds = [on_ns + int(round(j * params.chunk_s * 1e9)) for j in range(n_chunks)]
+        starts_ns = [min(int(t[ia]), on_ns)] + bounds[1:]
+        ends_ns = bounds[1:] + [max(int(t[ib]), off_ns)]
         ia_idx = np.searchsorted(t, starts_ns, side='left').clip(0, n - 1)
         ib_idx = np.searchsorted(t, ends_ns, side='left').clip(0, n - 1)
         th = relative_rotation_deg(r_ps, imu.quat[ia_idx], imu.quat[ib_idx])
@@ -188,3 +270,37 @@ def segment(imu: ImuArrays, r_ps: np.ndarray,
                                 tuple(float(v) for v in th[j])))
     stills = [(int(t[s]), int(t[e])) for s, e in runs]
     return Segmentation(mask, stills, moves, chunks, g_thr, a_thr)
+
+
+def _drop_drifting(runs: list[tuple[int, int]], t_s: np.ndarray, phi: np.ndarray, half: int,
+                   thr: float) -> list[tuple[int, int]]:
+    """Runs whose orientation drifts faster than ``thr`` (rad/s, least-squares slope over the
+    run widened by ``half`` samples each side) lie inside a slow move: dropped."""
+    out = []
+    n = t_s.size
+    for s, e in runs:
+        lo, hi = max(0, s - half), min(n - 1, e + half)
+        tt = t_s[lo:hi + 1] - t_s[lo:hi + 1].mean()
+        den = float((tt ** 2).sum())
+        if den <= 0:
+            out.append((s, e))
+            continue
+        slope = (tt[:, None] * (phi[lo:hi + 1] - phi[lo:hi + 1].mean(axis=0))).sum(0) / den
+        if float(np.linalg.norm(slope)) <= thr:
+            out.append((s, e))
+    return out
+
+
+def _join_tremor(runs: list[tuple[int, int]], phi: np.ndarray,
+                 min_rot_rad: float) -> list[tuple[int, int]]:
+    """Join consecutive runs whose mean orientations differ by less than ``min_rot_rad``."""
+    out: list[tuple[int, int]] = []
+    for s, e in runs:
+        if out:
+            ps, pe = out[-1]
+            ref = phi[ps:pe + 1].mean(axis=0)
+            if np.linalg.norm(phi[s:e + 1].mean(axis=0) - ref) < min_rot_rad:
+                out[-1] = (ps, e)
+                continue
+        out.append((s, e))
+    return out

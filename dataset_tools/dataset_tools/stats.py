@@ -204,15 +204,24 @@ def dead_band_onset_mle(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: 
 
 
 def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFAULT_BINS,
-              bootstrap: int = 30) -> Behaviour:
-    """All of Fig. 2g from per-chunk theta (n, 3) deg and dx (n,) (target-present chunks)."""
+              bootstrap: int = 30, *, move_theta: np.ndarray | None = None,
+              move_dx: np.ndarray | None = None) -> Behaviour:
+    """All of Fig. 2g. rho, axis and sign from per-chunk theta (n, 3) deg and dx (n,)
+    (target-present, gate-valid chunks); the corrective fraction per bin and the dead band from
+    per-move theta and dx when given (a move is one decision: its chunks share its dx, and its
+    whole rotation carries its sign far better than a short tail chunk), else from the chunks."""
     theta = np.asarray(theta, float).reshape(-1, 3)
     dx = np.asarray(dx, float)
     axes = axis_correlations(theta, dx)
     rhos = np.array([abs(s.rho) if math.isfinite(s.rho) else -1.0 for s in axes])
     i = int(np.argmax(rhos))
     sign = -1 if axes[i].rho < 0 else 1
-    corr = corrective(theta[:, i], dx, sign)
-    bins = bin_fractions(np.abs(dx), corr, edges)
-    db = dead_band_onset_mle(np.abs(dx), corr, bootstrap=bootstrap)
+    if move_theta is not None and move_dx is not None and np.asarray(move_dx).size >= 10:
+        th_u = np.asarray(move_theta, float).reshape(-1, 3)
+        dx_u = np.asarray(move_dx, float)
+    else:
+        th_u, dx_u = theta, dx
+    corr = corrective(th_u[:, i], dx_u, sign)
+    bins = bin_fractions(np.abs(dx_u), corr, edges)
+    db = dead_band_onset_mle(np.abs(dx_u), corr, bootstrap=bootstrap)
     return Behaviour(axes, AXES[i], i, sign, bins, db, int(dx.size))
