@@ -62,6 +62,9 @@ class OnnxSegmenter:
         so.inter_op_num_threads = 1
         so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
         so.log_severity_level = 3
+        # Idle pool threads sleep instead of spinning: on a 2-core machine shared with the
+        # simulator and the control nodes, spinning workers steal the cores they wait for.
+        so.add_session_config_entry('session.intra_op.allow_spinning', '0')
         try:
             self._session = ort.InferenceSession(str(path), so, providers=['CPUExecutionProvider'])
         except Exception as exc:   # ORT raises its own Fail/InvalidProtobuf/... types
@@ -91,7 +94,7 @@ class TorchSegmenter:
         _check_file(path)
         try:
             ckpt = torch.load(path, map_location='cpu', weights_only=True)
-            net = UNet(tuple(ckpt['channels']))
+            net = UNet(tuple(ckpt['channels']), int(ckpt.get('downsample', 1)))
             net.load_state_dict(ckpt['state_dict'])
             trained_shape = tuple(ckpt['shape'])
         except Exception as exc:   # pickle, zip and key errors all mean "not our checkpoint"

@@ -156,7 +156,9 @@ def model_card(info: dict, r: dict, files: dict, argv: list[str]) -> str:
         '',
         '## Model',
         f"- U-Net (`us_perception/unet.py`), channels 8-16-32-64-128, {info['parameters']:,} "
-        'parameters, batch norm, one logit per pixel; mask = logit > 0.',
+        'parameters, batch norm, one logit per pixel; mask = logit > 0. It runs at 1/'
+        f"{info.get('downsample', 1)} of the sector image's resolution (average pooling in, "
+        'bilinear upsampling of the logits out, both inside the exported graph).',
         '- Input: the 256 x 192 sector image of `us_perception.geometry.SectorGeometry()` '
         '(1.03 mm pixels), gray / 255, float32 (1, 1, 192, 256).',
         *[f"- `{n}`: {v['bytes'] / 1e6:.2f} MB, sha256 `{v['sha256']}`" for n, v in files.items()],

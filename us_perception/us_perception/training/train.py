@@ -68,7 +68,7 @@ def dice(pred: np.ndarray, gt: np.ndarray) -> float:
 def train(args: argparse.Namespace) -> dict:
     import torch
 
-    from us_perception.unet import DEFAULT_CHANNELS, UNet
+    from us_perception.unet import DEFAULT_CHANNELS, DEFAULT_DOWNSAMPLE, UNet
     torch.manual_seed(args.seed)
     torch.set_num_threads(args.threads)
     rng = np.random.default_rng(args.seed)
@@ -78,7 +78,7 @@ def train(args: argparse.Namespace) -> dict:
     tr = data.build('train', 0, args.train, conv, cache, progress=True)
     va = data.build('val', 0, args.val, conv, cache, progress=True)
     render_s = time.monotonic() - t0
-    net = UNet(DEFAULT_CHANNELS)
+    net = UNet(DEFAULT_CHANNELS, DEFAULT_DOWNSAMPLE)
     opt = torch.optim.AdamW(net.parameters(), lr=args.lr, weight_decay=1e-4)
     steps_per_epoch = math.ceil(args.train / args.batch)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=args.epochs
@@ -128,7 +128,8 @@ def train(args: argparse.Namespace) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     shape = conv.sector_shape
     pt = out / f'{MODEL_STEM}.pt'
-    torch.save({'channels': list(DEFAULT_CHANNELS), 'state_dict': net.state_dict(),
+    torch.save({'channels': list(DEFAULT_CHANNELS), 'downsample': DEFAULT_DOWNSAMPLE,
+                'state_dict': net.state_dict(),
                 'shape': list(shape)}, pt)
     onnx_path = out / f'{MODEL_STEM}.onnx'
     torch.onnx.export(net, torch.zeros(1, 1, *shape), str(onnx_path), input_names=['image'],
@@ -138,7 +139,8 @@ def train(args: argparse.Namespace) -> dict:
             'best_epoch': best[2] + 1, 'best_val_dice': best[0], 'history': history,
             'render_s': render_s, 'train_s': time.monotonic() - t1, 'seed': args.seed,
             'batch': args.batch, 'lr': args.lr, 'crop': list(CROP),
-            'parameters': sum(p.numel() for p in net.parameters())}
+            'parameters': sum(p.numel() for p in net.parameters()),
+            'downsample': DEFAULT_DOWNSAMPLE}
 
 
 def _stamp_onnx(path: Path, shape: tuple[int, int]) -> None:
