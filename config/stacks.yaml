@@ -15,6 +15,8 @@ nodes:
   us_perception: {package: us_perception, executable: us_perception}
   fstar_search: {package: us_perception, executable: fstar_search}
   sonologger_driver: {package: sonologger_driver, executable: sonologger_driver}
+  # The driver on the board emulator and simulated frames (config/sonologger_driver_emulated.yaml).
+  sonologger_driver_emulated: {package: sonologger_driver, executable: sonologger_driver}
   bag_recorder: {package: rus_bag, executable: bag_recorder}
   bag_player: {package: rus_bag, executable: bag_player}
 
@@ -32,3 +34,6 @@ stacks:
   # The F* search of Sec. III-F on the simulated bladder phantom; ends when fstar_search does.
   sim_fstar: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance, us_perception,
               fstar_search]
+  # A Sonologger session without hardware: emulated board + simulated frames, perception, and the
+  # recorder writing the session bag (config/bag_recorder.yaml: ./bags/<time>).
+  sonologger_session_demo: [sonologger_driver_emulated, us_perception, bag_recorder]
