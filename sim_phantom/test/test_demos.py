@@ -90,7 +90,8 @@ def test_profile_and_chunk_rule():
     s = profile(u, 0.12)
     assert s[0] == 0.0 and abs(s[-1] - 1.0) < 1e-12 and np.all(np.diff(s) >= 0.0)
     assert n_chunks(1_600_000_000) == 1 and n_chunks(1_600_000_001) == 2
-    assert n_chunks(150_000_000) == 1 and n_chunks(3_300_000_000) == 3
+    assert n_chunks(2_000_000_000) == 2 and n_chunks(2_000_000_001) == 3
+    assert n_chunks(150_000_000) == 1 and n_chunks(3_300_000_000) == 6
 
 
 # --- corpus layout and bags ---------------------------------------------------------------------
@@ -161,7 +162,8 @@ def test_moves_and_stills_obey_durations(corpora, name):
             assert 0.15 <= m['duration_s'] <= 8.0
             assert any(d.lo_s - 1e-9 <= m['duration_s'] <= d.hi_s + 1e-9
                        for d in op.move_durations)
-            assert m['n_chunks'] == math.ceil(m['duration_s'] / 1.6 - 1e-9)
+            over = m['duration_s'] - 1.6
+            assert m['n_chunks'] == (1 if over <= 1e-9 else 1 + math.ceil(over / 0.4 - 1e-9))
 
 
 @pytest.mark.parametrize('name', SCENARIOS)

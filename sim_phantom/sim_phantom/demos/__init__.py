@@ -8,7 +8,13 @@ See demos/README.md for the corpus format and every definition the analysis reli
 
 from sim_phantom.demos.corpus import generate_corpus, write_session_bag
 from sim_phantom.demos.params import DemoConfig, DemoConfigError, load_scenario
-from sim_phantom.demos.session import CHUNK_NS, SessionData, n_chunks, simulate_session
+from sim_phantom.demos.session import (
+    CHUNK_NS,
+    CHUNK_STRIDE_NS,
+    SessionData,
+    n_chunks,
+    simulate_session,
+)
 
-__all__ = ['CHUNK_NS', 'DemoConfig', 'DemoConfigError', 'SessionData', 'generate_corpus',
-           'load_scenario', 'n_chunks', 'simulate_session', 'write_session_bag']
+__all__ = ['CHUNK_NS', 'CHUNK_STRIDE_NS', 'DemoConfig', 'DemoConfigError', 'SessionData',
+           'generate_corpus', 'load_scenario', 'n_chunks', 'simulate_session', 'write_session_bag']

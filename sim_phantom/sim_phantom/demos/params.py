@@ -103,16 +103,18 @@ class OperatorParams:
     ramps, constant velocity between."""
     moves_per_session: tuple[int, int] = (5, 9)
     """Number of moves: min + Binomial(max - min, moves_p)."""
-    moves_p: float = 0.53
+    moves_p: float = 0.475
     first_still_s: tuple[float, float] = (0.5, 0.8)
     """Duration of the still that opens a session (uniform), s."""
     still_min_s: float = 0.40
     """Stills after a move: still_min_s + Exponential(still_extra_mean_s), capped at still_max_s."""
-    still_extra_mean_s: float = 0.04
-    still_max_s: float = 0.80
+    still_extra_mean_s: float = 0.17
+    still_max_s: float = 1.2
     move_durations: tuple[DurationMode, ...] = (
-        DurationMode(0.83, 1.63, 1.80), DurationMode(0.17, 3.23, 3.40))
-    """Mixture of move durations (each 0.15-8 s)."""
+        DurationMode(0.45, 0.6, 1.6), DurationMode(0.55, 1.6, 3.2))
+    """Mixture of move durations (each 0.15-8 s). The defaults (demo_paper's rhythm) are plain
+    uniform ranges: with the 1.6 s / 0.4 s-stride chunk rule they give the paper's four counts
+    (README)."""
 
     def __post_init__(self) -> None:
         n = 'OperatorParams'

@@ -23,7 +23,10 @@ from sim_phantom.imu_model import ImuNoise, simulate
 from sim_phantom.ultrasound import BModeSynthesizer, ConvexProbe, UsScene
 
 CHUNK_NS = 1_600_000_000
-"""Chunk rule: an accepted still-to-still interval of duration d yields ceil(d / 1.6 s) chunks."""
+CHUNK_STRIDE_NS = 400_000_000
+"""Chunk rule: 1.6 s windows at a 0.4 s stride over each accepted still-to-still interval
+[t_a, t_b] of duration d: chunk c spans [t_a + 0.4 c, min(t_a + 0.4 c + 1.6, t_b)], and there are
+1 + ceil(max(0, d - 1.6) / 0.4) of them (the last one reaches t_b; a move <= 1.6 s is one chunk)."""
 SPECKLE_STEP_DEG = 0.02
 SPECKLE_STEP_M = 0.0001
 BASE_R = np.diag([1.0, -1.0, -1.0])
@@ -93,7 +96,9 @@ def _ns(s: float) -> int:
 
 
 def n_chunks(duration_ns: int) -> int:
-    return max(1, -(-int(duration_ns) // CHUNK_NS))
+    """Chunks of a move of ``duration_ns`` (module constant ``CHUNK_STRIDE_NS``)."""
+    over = int(duration_ns) - CHUNK_NS
+    return 1 if over <= 0 else 1 + -(-over // CHUNK_STRIDE_NS)
 
 
 def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
@@ -252,7 +257,7 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
         dx_pre = fpre['dx'] if fpre is not None and fpre['visible'] else None
         chunks = []
         for c in range(n_chunks(m.t_end_ns - m.t_start_ns)):
-            a = m.t_start_ns + c * CHUNK_NS
+            a = m.t_start_ns + c * CHUNK_STRIDE_NS
             b = min(a + CHUNK_NS, m.t_end_ns)
             Rc, _ = traj.pose(np.array([a, b]))
             chunks.append({'t_start_ns': t0 + a, 't_end_ns': t0 + b,
