@@ -8,6 +8,7 @@ fstar_search:
     settle_band_n: 0.05
     settle_hold_s: 1.0
     settle_timeout_s: 60.0
+    approach_timeout_s: 180.0       # first level: the probe may start in the air
     measure_s: 3.0
     min_pass_fraction: 0.9
     delta_min: 0.01

@@ -42,6 +42,9 @@ class FStarParams:
     """... continuously for this long."""
     settle_timeout_s: float = 60.0
     """Measure anyway after this long (and flag the level as unsettled)."""
+    approach_timeout_s: float = 180.0
+    """The same for the first level, which may start with the probe in the air (the admittance
+    approaches at (F* - 0) / B_z: 0.1 mm/s at 0.5 N)."""
     measure_s: float = 3.0
     """Averaging time per level (30 frames at 10 Hz)."""
     min_pass_fraction: float = 0.9
@@ -58,7 +61,8 @@ class FStarParams:
             if not (isinstance(f, (int, float)) and SAFE_MIN_N <= f <= SAFE_MAX_N):
                 raise ValueError(f'FStarParams.forces_n: {f!r} is outside the safe range '
                                  f'{SAFE_MIN_N}-{SAFE_MAX_N} N')
-        for name in ('settle_band_n', 'settle_hold_s', 'settle_timeout_s', 'measure_s',
+        for name in ('settle_band_n', 'settle_hold_s', 'settle_timeout_s', 'approach_timeout_s',
+                     'measure_s',
                      'delta_min', 'k_sigma'):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
@@ -159,7 +163,8 @@ class FStarSearch:
                     self._start_measuring(t_ns, settled=True)
             else:
                 self._in_band_since = None
-                if t_ns - self._phase_t >= p.settle_timeout_s * 1e9:
+                timeout = p.approach_timeout_s if self._i == 0 else p.settle_timeout_s
+                if t_ns - self._phase_t >= timeout * 1e9:
                     self._start_measuring(t_ns, settled=False)
         elif self._phase == 'measure':
             self._acc.forces.append(force_norm_n)

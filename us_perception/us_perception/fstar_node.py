@@ -40,6 +40,9 @@ class FStarNodeParams:
                                  read_only=True)
     settle_timeout_s: float = param(60.0, 'Measure anyway after this long', unit='s',
                                     minimum=1.0, maximum=600.0, read_only=True)
+    approach_timeout_s: float = param(180.0, 'The same for the first level (the probe may start '
+                                      'in the air)', unit='s', minimum=1.0, maximum=900.0,
+                                      read_only=True)
     measure_s: float = param(3.0, 'Averaging time per level', unit='s', minimum=0.2,
                              maximum=120.0, read_only=True)
     min_pass_fraction: float = param(0.9, 'A level counts when this fraction of its frames '
@@ -69,7 +72,8 @@ class FStarNodeParams:
                        for i in range(n))
         return FStarParams(forces_n=forces, settle_band_n=self.settle_band_n,
                            settle_hold_s=self.settle_hold_s,
-                           settle_timeout_s=self.settle_timeout_s, measure_s=self.measure_s,
+                           settle_timeout_s=self.settle_timeout_s,
+                           approach_timeout_s=self.approach_timeout_s, measure_s=self.measure_s,
                            min_pass_fraction=self.min_pass_fraction, delta_min=self.delta_min,
                            k_sigma=self.k_sigma)
 
