@@ -158,7 +158,7 @@ def summary_markdown(stats: dict, result: Result) -> str:
             lines.append(f'| {a["axis"]} | {a["rho"]:.3f} | {a["p_value"]:.2g} | {a["n"]} |')
         db = stats['dead_band']
         lines += ['', f'Corrective axis **{stats["axis"]}**, sign **{stats["sign"]:+d}**, '
-                  f'dead band **{db["dead_band"]:.3f}** (90 % bootstrap '
+                  f'dead band **{db["dead_band"]:.3f}** (90 % credible '
                   f'{db["ci_low"]:.3f}..{db["ci_high"]:.3f}; corrective fraction above it '
                   f'{db["p_above"]:.2f}).', '', '| abs(dx) bin | n | corrective | fraction |',
                   '|---|---:|---:|---:|']

@@ -10,19 +10,24 @@ last valid frame before its move (target-present chunks only).
 - **Corrective indicator.** A chunk is corrective when sign * theta_axis * dx > 0 (its rotation
   reduces |dx| under the demonstrated sign).
 - **Corrective fraction** per |dx| bin (default edges 0, 0.03, 0.06, 0.10, inf) with counts.
-- **Dead band** (``dead_band_onset_mle``): the |dx| at which the corrective fraction departs from
+- **Dead band** (``dead_band_posterior``): the |dx| at which the corrective fraction departs from
   chance. Model (a hinge with an exponential rise):
 
-      P(corrective | |dx| = a) = 1/2                                     for a < d
-                               = 1/2 + (p - 1/2) (1 - exp(-(a - d) / s)) for a >= d
+      P(corrective | |dx| = a) = 1/2                                 for a < d
+                               = 1/2 + A (1 - exp(-(a - d) / s))     for a >= d
 
-  (s = 0 is a step from chance to p). d, s and p are maximum-likelihood values: d on a 1e-3 grid,
-  s on a short grid (0 .. 0.06), p by Newton's method for every (d, s); a graded rise (s > 0)
-  must beat the step by the BIC price of its extra parameter, ln(n) / 2 (without it, a few
-  hundred chunks of a sharp step let d slide low with a spurious slow rise); the data are binned in
-  |dx| at 1e-3 so a fit costs the same for any corpus size. Chance is fixed at 1/2: inside the
-  dead band the corrective axis still moves, with either sign. The dead band is d. A bootstrap
-  over chunks gives its spread. ``dead_band_step_mle`` is the s = 0 special case.
+  (s = 0 is a step from chance to 1/2 + A). The dead band is the **posterior mean** of d under
+  flat priors on a grid (d 0 .. 0.2 by 1e-3, s in ``RISE_SCALES`` 0 .. 0.1, A 0.01 .. 0.5),
+  with s and A marginalised; its 90 % credible interval is the spread. Why not the maximum
+  likelihood: d and s trade off (a late sharp rise and an early slow one fit a few hundred
+  moves almost equally), so the joint maximum jumps between them: on the generator's own
+  sign-match labels of demo_paper (truth d = 0.03, 30-session subsets of the 268-session
+  corpus) the free MLE gives 0.042 +- 0.013, a BIC-priced MLE (the previous estimator) 0.053 +-
+  0.010, the posterior mean 0.038 +- 0.009 (120 sessions: 0.038 +- 0.004; all 268: 0.036;
+  README). The data are binned in |dx| at 1e-3, so a fit costs the same for any corpus size
+  and needs no bootstrap. Chance is fixed at 1/2: inside the dead band the corrective axis
+  still moves, with either sign. ``dead_band_onset_mle`` (the maximum) and
+  ``dead_band_step_mle`` (s = 0) are kept for comparison.
 """
 
 from __future__ import annotations
@@ -203,13 +208,63 @@ def dead_band_onset_mle(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: 
     return DeadBand(d, p, float(min(lo, d)), float(max(hi, d)), gain, s)
 
 
+RISE_SCALES = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04, 0.06, 0.08, 0.1)
+RISE_STEPS = tuple(np.linspace(0.01, 0.5, 50))
+
+
+def dead_band_posterior(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: float = 0.2,
+                        scales: tuple[float, ...] = RISE_SCALES,
+                        steps: tuple[float, ...] = RISE_STEPS, step_prior: float = 0.0
+                        ) -> DeadBand:
+    """The hinge-exponential dead band as the posterior mean of d (module docstring), with its
+    90 % credible interval, the most probable rise s and the fraction far above, 1/2 + A."""
+    a = np.asarray(abs_dx, float)
+    c = np.asarray(corr, bool)
+    ok = np.isfinite(a)
+    a, c = a[ok], c[ok]
+    if a.size < 10:
+        return DeadBand(float('nan'), float('nan'), float('nan'), float('nan'), float('nan'))
+    nb = int(math.ceil(min(float(a.max()), 0.5) / BIN_WIDTH)) + 1
+    idx = np.minimum((a / BIN_WIDTH).astype(int), nb - 1)
+    n = np.bincount(idx, minlength=nb).astype(float)
+    k = np.bincount(idx, weights=c.astype(float), minlength=nb)
+    centre = (np.arange(nb) + 0.5) * BIN_WIDTH
+    keep = n > 0
+    n, k, centre = n[keep], k[keep], centre[keep]
+    ds = np.arange(0.0, max_dead_band + BIN_WIDTH / 2, BIN_WIDTH)
+    amp = np.asarray(steps, float)
+    over = centre[None, :] - ds[:, None]                                  # (D, B)
+    ll = np.empty((len(scales), ds.size, amp.size))
+    for i, s in enumerate(scales):
+        if s == 0.0:
+            q = (over >= 0).astype(float)
+        else:
+            q = np.where(over >= 0, -np.expm1(-np.clip(over, 0, None) / s), 0.0)
+        P = np.clip(0.5 + amp[:, None, None] * q[None], 1e-12, 1 - 1e-12)   # (A, D, B)
+        ll[i] = (k * np.log(P / 0.5) + (n - k) * np.log((1 - P) / 0.5)).sum(-1).T
+    best = np.unravel_index(int(np.argmax(ll)), ll.shape)
+    w = np.exp(ll - ll.max())
+    if 0.0 in scales and 0.0 < step_prior < 1.0 and len(scales) > 1:
+        prior = np.full(len(scales), (1.0 - step_prior) / (len(scales) - 1))
+        prior[list(scales).index(0.0)] = step_prior
+        w *= prior[:, None, None]
+    wd = w.sum(axis=(0, 2))
+    wd /= wd.sum()
+    d = float((wd * ds).sum())
+    cdf = np.cumsum(wd)
+    lo, hi = (float(ds[min(int(np.searchsorted(cdf, q_)), ds.size - 1)]) for q_ in (0.05, 0.95))
+    return DeadBand(d, 0.5 + float(amp[best[2]]), min(lo, d), max(hi, d), float(ll.max()),
+                    float(scales[best[0]]))
+
+
 def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFAULT_BINS,
               bootstrap: int = 30, *, move_theta: np.ndarray | None = None,
               move_dx: np.ndarray | None = None) -> Behaviour:
     """All of Fig. 2g. rho, axis and sign from per-chunk theta (n, 3) deg and dx (n,)
     (target-present, gate-valid chunks); the corrective fraction per bin and the dead band from
     per-move theta and dx when given (a move is one decision: its chunks share its dx, and its
-    whole rotation carries its sign far better than a short tail chunk), else from the chunks."""
+    whole rotation carries its sign far better than a short tail chunk), else from the chunks.
+    ``bootstrap`` is unused (the dead band's interval is its posterior's) and kept for callers."""
     theta = np.asarray(theta, float).reshape(-1, 3)
     dx = np.asarray(dx, float)
     axes = axis_correlations(theta, dx)
@@ -223,5 +278,5 @@ def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFA
         th_u, dx_u = theta, dx
     corr = corrective(th_u[:, i], dx_u, sign)
     bins = bin_fractions(np.abs(dx_u), corr, edges)
-    db = dead_band_onset_mle(np.abs(dx_u), corr, bootstrap=bootstrap)
+    db = dead_band_posterior(np.abs(dx_u), corr)
     return Behaviour(axes, AXES[i], i, sign, bins, db, int(dx.size))
