@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 import yaml
 
-from dataset_tools.decode import DecodeError, decode_image, decode_imu
+from dataset_tools.decode import DecodeError, decode_image, decode_imu_batch
 
 IMU_TOPIC = 'sonologger/imu'
 IMAGE_TOPIC = 'us/image_raw'
@@ -108,29 +108,17 @@ def read_session(bag: Path | str) -> SessionData:
     from rus_bag import BagReader
 
     reader = BagReader(bag)
-    t_imu: list[int] = []
-    q: list[tuple] = []
-    w: list[tuple] = []
-    a: list[tuple] = []
+    imu_raw: list[bytes] = []
+    imu_log: list[int] = []
     t_fr: list[int] = []
     change: list[float] = []
     prev: np.ndarray | None = None
-    bad_frames = bad_imu = 0
+    bad_frames = 0
     dr, dc = DECIMATE
     for m in reader.messages([IMU_TOPIC, IMAGE_TOPIC]):
         if m.topic.endswith(IMU_TOPIC):
-            try:
-                s = decode_imu(m.data)
-            except DecodeError:
-                bad_imu += 1
-                continue
-            if not all(math.isfinite(v) for v in (*s.quat_xyzw, *s.gyro, *s.accel)):
-                bad_imu += 1
-                continue
-            t_imu.append(_stamp(s.stamp_ns, m.log_time_ns))
-            q.append(s.quat_xyzw)
-            w.append(s.gyro)
-            a.append(s.accel)
+            imu_raw.append(m.data)
+            imu_log.append(m.log_time_ns)
         else:
             try:
                 f = decode_image(m.data)
@@ -145,12 +133,15 @@ def read_session(bag: Path | str) -> SessionData:
                           else float(np.abs(small - prev).mean()))
             prev = small
             t_fr.append(_stamp(f.stamp_ns, m.log_time_ns))
+    # IMU: decoded in one batch (a per-message struct decode was a third of the read).
+    stamp, q, w, a, ok = decode_imu_batch(imu_raw)
+    ok &= np.isfinite(q).all(1) & np.isfinite(w).all(1) & np.isfinite(a).all(1)
+    bad_imu = int((~ok).sum())
+    t = np.where(stamp > 0, stamp, np.asarray(imu_log, np.int64).reshape(-1))[ok]
+    q, w, a = q[ok], w[ok], a[ok]
     rep = reader.report
-    t = np.asarray(t_imu, np.int64)
     order = np.argsort(t, kind='stable')
-    imu = ImuArrays(t[order], np.asarray(q, float).reshape(-1, 4)[order],
-                    np.asarray(w, float).reshape(-1, 3)[order],
-                    np.asarray(a, float).reshape(-1, 3)[order])
+    imu = ImuArrays(t[order].astype(np.int64), q[order], w[order], a[order])
     frames = FrameSeries(np.asarray(t_fr, np.int64), np.asarray(change, float))
     info = ReadInfo(rep.messages, rep.truncated, rep.error, rep.last_log_time_ns, bad_frames,
                     bad_imu)

@@ -112,6 +112,62 @@ def decode_image(data: bytes | memoryview) -> ImageFrame:
     return ImageFrame(stamp, encoding, height, width, pixels)
 
 
+def _one_by_one(datas: list[bytes], idx: list[int], stamp: np.ndarray, vals: np.ndarray,
+                ok: np.ndarray) -> None:
+    for i in idx:
+        try:
+            s = decode_imu(datas[i])
+        except DecodeError:
+            continue
+        stamp[i] = s.stamp_ns
+        vals[i] = (*s.quat_xyzw, *s.gyro, *s.accel)
+        ok[i] = True
+
+
+def decode_imu_batch(datas: list[bytes]) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                  np.ndarray, np.ndarray]:
+    """:func:`decode_imu` over many messages at once: (stamp_ns (N,) int64, quat_xyzw (N, 4),
+    gyro (N, 3), accel (N, 3), ok (N,) bool). Messages of one length and byte order (a driver
+    writes one frame_id) are decoded as a single (N, L) byte array; the rest one by one. A
+    message that does not decode has ok False and NaN fields."""
+    n = len(datas)
+    stamp = np.zeros(n, np.int64)
+    vals = np.full((n, 10), np.nan)
+    ok = np.zeros(n, bool)
+    groups: dict[tuple[int, bytes], list[int]] = {}
+    for i, d in enumerate(datas):
+        groups.setdefault((len(d), bytes(d[:2])), []).append(i)
+    for (length, _), idx in groups.items():
+        try:
+            first = decode_imu(datas[idx[0]])
+        except DecodeError:
+            first = None
+        if first is None or len(idx) < 8:
+            _one_by_one(datas, idx, stamp, vals, ok)
+            continue
+        e = _endian(datas[idx[0]])
+        _, pos = _header(datas[idx[0]], e)
+        q0 = _ENCAPS + _align(pos, 8)
+        arr = np.frombuffer(b''.join(datas[i] for i in idx), np.uint8).reshape(len(idx), length)
+        # Every message of the group has the first one's frame_id length (same total length
+        # and layout); check it, else fall back to one by one.
+        n_fid = arr[:, 12:16].copy().view(e + 'u4')[:, 0]
+        if not np.all(n_fid == n_fid[0]):
+            _one_by_one(datas, idx, stamp, vals, ok)
+            continue
+        sec = arr[:, 4:8].copy().view(e + 'i4')[:, 0].astype(np.int64)
+        nsec = arr[:, 8:12].copy().view(e + 'u4')[:, 0].astype(np.int64)
+        f8 = e + 'f8'
+        q = arr[:, q0:q0 + 32].copy().view(f8)
+        w = arr[:, q0 + 104:q0 + 128].copy().view(f8)
+        a = arr[:, q0 + 200:q0 + 224].copy().view(f8)
+        ii = np.asarray(idx)
+        stamp[ii] = sec * 1_000_000_000 + nsec
+        vals[ii] = np.concatenate([q, w, a], axis=1)
+        ok[ii] = True
+    return stamp, vals[:, :4], vals[:, 4:7], vals[:, 7:], ok
+
+
 # --- encoders (the synthetic corpus writer and the tests) -----------------------------------
 
 def _header_bytes(stamp_ns: int, frame_id: str) -> bytes:

@@ -49,3 +49,19 @@ def test_non_mono8_and_damaged():
         decode_image(raw[:-3])
     with pytest.raises(DecodeError):
         decode_imu(encode_imu(1, (0, 0, 0, 1), (0, 0, 0), (0, 0, 0))[:60])
+
+
+def test_imu_batch_matches_one_by_one():
+    from dataset_tools.decode import decode_imu_batch
+    rng = np.random.default_rng(2)
+    datas = [encode_imu(1_000_000_000 * k + 7, tuple(rng.normal(size=4)),
+                        tuple(rng.normal(size=3)), tuple(rng.normal(size=3)), 'sonologger_imu')
+             for k in range(30)]
+    datas += [encode_imu(5, (0, 0, 0, 1), (0, 0, 0), (0, 0, 9.8), 'other_id'), b'\x00\x01\x00']
+    stamp, q, w, a, ok = decode_imu_batch(datas)
+    assert ok.tolist() == [True] * 31 + [False]
+    for i in range(31):
+        s = decode_imu(datas[i])
+        assert stamp[i] == s.stamp_ns
+        assert tuple(q[i]) == s.quat_xyzw and tuple(w[i]) == s.gyro and tuple(a[i]) == s.accel
+    assert np.isnan(q[-1]).all()
