@@ -30,10 +30,13 @@ velocity rising as a raised cosine over a fraction r of the move, constant, then
 symmetrically (r = 0.5 is a bell close to minimum jerk), with onset, duration, r, amplitude and
 offset free. Accepted moves last ``min_move_s`` .. ``max_move_s`` (0.15 .. 8.0 s).
 
-**Chunks**: an accepted move of duration d yields ceil(d / chunk_s) chunks; chunk j covers
-[onset + j chunk_s, min(onset + (j + 1) chunk_s, offset)], except that the first starts at anchor
-``a`` and the last ends at anchor ``b`` (so the chunk labels compose to the move's label; the
-extra spans are still).
+**Chunks** (the rule of ``sim_phantom.demos``): 1.6 s (``chunk_s``) windows at a 0.4 s
+(``chunk_stride_s``) stride over the fitted extent [onset, offset] of an accepted move of
+duration d: chunk j covers [onset + j stride, min(onset + j stride + chunk_s, offset)], and there
+are 1 + ceil(max(0, d - chunk_s) / stride) of them (a move <= 1.6 s is one chunk; the last window
+reaches the offset). The first chunk starts at anchor ``a`` and every chunk that reaches the
+offset ends at anchor ``b`` (the extra spans are still, so the labels are unchanged by where the
+motion exactly starts).
 
 Eq. (1): theta_ab = log(R_PS R_ES(t_a)^T R_ES(t_b) R_PS^T)^vee in degrees, probe frame
 (x lateral, y elevational, z beam).
@@ -66,9 +69,12 @@ class SegmentParams:
     drift_thr_rad_s: float = 0.012
     fit_rate_hz: float = 50.0
     """The move-extent fit runs on the integrated rate resampled to this rate."""
+    ramp_fits: int = 5
+    """Moves per session whose ramp fraction is fitted (the largest); the median is held."""
     min_move_s: float = 0.15
     max_move_s: float = 8.0
     chunk_s: float = 1.6
+    chunk_stride_s: float = 0.4
 
     def __post_init__(self) -> None:
         for name, v in self.__dict__.items():
@@ -156,6 +162,15 @@ def smooth_profile(x: np.ndarray, r: float) -> np.ndarray:
     return out / (1.0 - r)
 
 
+def smooth_velocity(x: np.ndarray, r: float) -> np.ndarray:
+    """d smooth_profile / dx (0 outside [0, 1])."""
+    r = min(max(r, 1e-3), 0.5)
+    inside = (x > 0.0) & (x < 1.0)
+    u = np.minimum(x, 1.0 - x)
+    v = np.where(u < r, 0.5 * (1.0 - np.cos(math.pi * np.clip(u, 0.0, r) / r)), 1.0)
+    return np.where(inside, v / (1.0 - r), 0.0)
+
+
 def fit_extent(t_s: np.ndarray, p: np.ndarray, on0: float, off0: float,
                ramp: float | None = None) -> tuple[float, float, float]:
     """(onset, offset, ramp fraction) in s of the smooth-move model fitted by least squares to
@@ -182,8 +197,28 @@ def fit_extent(t_s: np.ndarray, p: np.ndarray, on0: float, off0: float,
         for v in (q0, lo, hi, xs):
             del v[2]
     q0a = np.clip(np.array(q0), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+    dt = t_s - tm
+
+    def jac(q: np.ndarray) -> np.ndarray:
+        # Analytic in everything but r (one extra profile evaluation): 3-5x fewer model calls
+        # than 2-point differences, the fit's main cost.
+        if free_r:
+            on, dur, r, amp = q[:4]
+        else:
+            on, dur, amp = q[:3]
+            r = ramp
+        d = max(dur, 1e-3)
+        x = (t_s - on) / d
+        sv = amp * smooth_velocity(x, r)
+        cols = [-sv / d, -sv * x / d]
+        if free_r:
+            h = 1e-4 if r + 1e-4 <= 0.5 else -1e-4
+            cols.append(amp * (smooth_profile(x, r + h) - smooth_profile(x, r)) / h)
+        cols += [smooth_profile(x, r), np.ones_like(t_s), dt]
+        return np.stack(cols, axis=1)
+
     try:
-        sol = least_squares(resid, q0a, bounds=(lo, hi), x_scale=xs, max_nfev=200)
+        sol = least_squares(resid, q0a, jac=jac, bounds=(lo, hi), x_scale=xs, max_nfev=200)
     except (ValueError, np.linalg.LinAlgError):
         return on0, off0, float(ramp or math.nan)
     on, dur = float(sol.x[0]), float(sol.x[1])
@@ -237,8 +272,11 @@ def segment(imu: ImuArrays, r_ps: np.ndarray,
         sl = slice(lo, hi + 1, step)
         p = (phi[sl] - phi[sa:ia + 1].mean(axis=0)) @ (d / np.linalg.norm(d))
         gaps.append((k, t_s[sl], p))
-    ramps = [fit_extent(ts_, p, t_s[runs[k][1]], t_s[runs[k + 1][0]])[2]
-             for k, ts_, p in gaps if p is not None and abs(p[-1]) > math.radians(2.0)]
+    # The ramp pass uses the ``ramp_fits`` largest moves (the ramps stand out best there; the
+    # fit is the segmentation's main cost).
+    big = sorted((g for g in gaps if g[2] is not None and abs(g[2][-1]) > math.radians(2.0)),
+                 key=lambda g: -abs(g[2][-1]))[:params.ramp_fits]
+    ramps = [fit_extent(ts_, p, t_s[runs[k][1]], t_s[runs[k + 1][0]])[2] for k, ts_, p in big]
     ramp = float(np.median(ramps)) if ramps else 0.25
     for k, ts_, p in gaps:
         (sa, ia), (ib, eb) = runs[k], runs[k + 1]
@@ -258,10 +296,12 @@ def segment(imu: ImuArrays, r_ps: np.ndarray,
         moves.append(mv)
         if reason:
             continue
-        n_chunks = max(1, math.ceil(dur / params.chunk_s - 1e-9))
-        bounds = [on_ns + int(round(j * params.chunk_s * 1e9)) for j in range(n_chunks)]
-        starts_ns = [min(int(t[ia]), on_ns)] + bounds[1:]
-        ends_ns = bounds[1:] + [max(int(t[ib]), off_ns)]
+        n_chunks = n_chunks_for(dur, params.chunk_s, params.chunk_stride_s)
+        stride_ns, chunk_ns = params.chunk_stride_s * 1e9, params.chunk_s * 1e9
+        starts_ns = [on_ns + int(round(j * stride_ns)) for j in range(n_chunks)]
+        ends_ns = [min(a_ + int(round(chunk_ns)), off_ns) for a_ in starts_ns]
+        starts_ns[0] = min(int(t[ia]), on_ns)
+        ends_ns = [max(int(t[ib]), off_ns) if e >= off_ns else e for e in ends_ns]
         ia_idx = np.searchsorted(t, starts_ns, side='left').clip(0, n - 1)
         ib_idx = np.searchsorted(t, ends_ns, side='left').clip(0, n - 1)
         th = relative_rotation_deg(r_ps, imu.quat[ia_idx], imu.quat[ib_idx])
@@ -270,6 +310,12 @@ def segment(imu: ImuArrays, r_ps: np.ndarray,
                                 tuple(float(v) for v in th[j])))
     stills = [(int(t[s]), int(t[e])) for s, e in runs]
     return Segmentation(mask, stills, moves, chunks, g_thr, a_thr)
+
+
+def n_chunks_for(duration_s: float, chunk_s: float = 1.6, stride_s: float = 0.4) -> int:
+    """Chunks of a move of ``duration_s``: 1 + ceil(max(0, d - chunk_s) / stride_s)."""
+    over = duration_s - chunk_s
+    return 1 if over <= 1e-9 else 1 + math.ceil(over / stride_s - 1e-9)
 
 
 def _drop_drifting(runs: list[tuple[int, int]], t_s: np.ndarray, phi: np.ndarray, half: int,

@@ -17,17 +17,18 @@ last valid frame before its move (target-present chunks only).
                                = 1/2 + A (1 - exp(-(a - d) / s))     for a >= d
 
   (s = 0 is a step from chance to 1/2 + A). The dead band is the **posterior mean** of d under
-  flat priors on a grid (d 0 .. 0.2 by 1e-3, s in ``RISE_SCALES`` 0 .. 0.1, A 0.01 .. 0.5),
+  flat priors on a grid (d 0 .. 0.2 by 1e-3, A 0.01 .. 0.5; s = 0 with prior 1/2, the other
+  ``RISE_SCALES`` up to 0.1 sharing 1/2),
   with s and A marginalised; its 90 % credible interval is the spread. Why not the maximum
   likelihood: d and s trade off (a late sharp rise and an early slow one fit a few hundred
   moves almost equally), so the joint maximum jumps between them: on the generator's own
   sign-match labels of demo_paper (truth d = 0.03, 30-session subsets of the 268-session
   corpus) the free MLE gives 0.042 +- 0.013, a BIC-priced MLE (the previous estimator) 0.053 +-
-  0.010, the posterior mean 0.038 +- 0.009 (120 sessions: 0.038 +- 0.004; all 268: 0.036;
-  README). The data are binned in |dx| at 1e-3, so a fit costs the same for any corpus size
-  and needs no bootstrap. Chance is fixed at 1/2: inside the dead band the corrective axis
-  still moves, with either sign. ``dead_band_onset_mle`` (the maximum) and
-  ``dead_band_step_mle`` (s = 0) are kept for comparison.
+  0.010, the posterior mean 0.043 +- 0.010 (flat prior on s: 0.038 +- 0.009; 120 sessions:
+  0.039 +- 0.005; all 268: 0.036; README). The data are binned in |dx| at 1e-3, so a fit
+  costs the same for any corpus size and needs no bootstrap. Chance is fixed at 1/2: inside
+  the dead band the corrective axis still moves, with either sign. ``dead_band_onset_mle``
+  (the maximum) and ``dead_band_step_mle`` (s = 0) are kept for comparison.
 """
 
 from __future__ import annotations
@@ -214,10 +215,14 @@ RISE_STEPS = tuple(np.linspace(0.01, 0.5, 50))
 
 def dead_band_posterior(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: float = 0.2,
                         scales: tuple[float, ...] = RISE_SCALES,
-                        steps: tuple[float, ...] = RISE_STEPS, step_prior: float = 0.0
+                        steps: tuple[float, ...] = RISE_STEPS, step_prior: float = 0.5
                         ) -> DeadBand:
     """The hinge-exponential dead band as the posterior mean of d (module docstring), with its
-    90 % credible interval, the most probable rise s and the fraction far above, 1/2 + A."""
+    90 % credible interval, the most probable rise s and the fraction far above, 1/2 + A.
+    ``step_prior``: prior mass of the sharp step (s = 0); the graded rises share the rest (a
+    model average of step and rise, in place of choosing one by BIC: a flat prior over s pulls
+    the estimate of a true step ~0.007 low at ~250 moves, since any rise s > 0 can only start
+    earlier)."""
     a = np.asarray(abs_dx, float)
     c = np.asarray(corr, bool)
     ok = np.isfinite(a)

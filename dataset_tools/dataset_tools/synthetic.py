@@ -34,11 +34,13 @@ from scipy.ndimage import gaussian_filter
 from scipy.spatial.transform import Rotation
 
 from dataset_tools.decode import encode_image, encode_imu
+from dataset_tools.segmentation import n_chunks_for
 from us_perception.geometry import SectorGeometry
 
 IMU_TOPIC = 'sonologger/imu'
 IMAGE_TOPIC = 'us/image_raw'
 CHUNK_S = 1.6
+CHUNK_STRIDE_S = 0.4
 GRAVITY = 9.81
 
 
@@ -228,11 +230,11 @@ def write_session(bag_dir: Path, truth_path: Path, p: SynthParams, session_seed:
     stamps = stamps + rng.uniform(0.0, p.stamp_jitter_s, stamps.size)
     truth_moves = []
     for i, m in enumerate(moves):
-        n_chunks = max(1, math.ceil((m.t1 - m.t0) / CHUNK_S - 1e-9))
+        n_chunks = n_chunks_for(m.t1 - m.t0, CHUNK_S, CHUNK_STRIDE_S)
         chunks = []
         for c in range(n_chunks):
-            a = m.t0 + c * CHUNK_S
-            b = min(m.t0 + (c + 1) * CHUNK_S, m.t1)
+            a = m.t0 + c * CHUNK_STRIDE_S
+            b = min(a + CHUNK_S, m.t1)
             frac = float(_min_jerk(np.array([(b - m.t0) / (m.t1 - m.t0)]))[0]
                          - _min_jerk(np.array([(a - m.t0) / (m.t1 - m.t0)]))[0])
             chunks.append({'t0_ns': int(round(a * 1e9)), 't1_ns': int(round(b * 1e9)),
