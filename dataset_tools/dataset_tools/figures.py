@@ -55,9 +55,12 @@ def fig_corpus(result: Result, config: AnalysisConfig, path: Path) -> None:
     seg = config.segment
     if d.size:
         a2.hist(d, bins=np.arange(0.0, seg.max_move_s + 0.4, 0.2), color='C2')
-    for k in range(1, int(seg.max_move_s / seg.chunk_s) + 1):
-        a2.axvline(k * seg.chunk_s, color='0.5', ls=':', lw=0.8)
-    a2.set_xlabel(f'accepted move duration (s); dotted: {seg.chunk_s} s chunk edges')
+    edge = seg.chunk_s
+    while edge <= min(seg.max_move_s, 4.0 * seg.chunk_s):
+        a2.axvline(edge, color='0.5', ls=':', lw=0.8)
+        edge += seg.chunk_stride_s
+    a2.set_xlabel(f'accepted move duration (s); dotted: one more {seg.chunk_s} s chunk '
+                  f'({seg.chunk_stride_s} s stride)')
     a2.set_ylabel('moves')
     fig.tight_layout()
     fig.savefig(path, dpi=120)
