@@ -59,8 +59,8 @@ def fig_corpus(result: Result, config: AnalysisConfig, path: Path) -> None:
     while edge <= min(seg.max_move_s, 4.0 * seg.chunk_s):
         a2.axvline(edge, color='0.5', ls=':', lw=0.8)
         edge += seg.chunk_stride_s
-    a2.set_xlabel(f'accepted move duration (s); dotted: one more {seg.chunk_s} s chunk '
-                  f'({seg.chunk_stride_s} s stride)')
+    a2.set_xlabel(f'accepted move duration (s); dotted: +1 chunk ({seg.chunk_s} s, '
+                  f'{seg.chunk_stride_s} s stride)')
     a2.set_ylabel('moves')
     fig.tight_layout()
     fig.savefig(path, dpi=120)
