@@ -304,7 +304,9 @@ def _map(fn: Callable, tasks: list[tuple], workers: int, desc: str,
                 yield fn(t)
                 bar.update()
         else:
-            ctx = mp.get_context('fork')
+            # spawn, not fork: a forked worker inherits locks held by the parent's other threads
+            # (ONNX Runtime's pool, rclpy executors in a test process) and can hang on them.
+            ctx = mp.get_context('spawn')
             with ctx.Pool(workers) as pool:
                 for r in pool.imap_unordered(fn, tasks, chunksize=1):
                     yield r
