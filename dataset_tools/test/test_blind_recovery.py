@@ -129,3 +129,28 @@ def test_dead_band_full_corpus_truth_labels():
 def test_scenarios_exist():
     for s in SCENARIOS:
         assert Path(load_scenario(s).name) == Path(s)
+
+
+PAPER_COUNTS = {'sessions': 268, 'frames': 45_902, 'moves': 1_818, 'chunks': 4_389}
+
+
+@pytest.mark.skipif(not (FULL / 'corpus.yaml').is_file(),
+                    reason='needs build/demo_corpus (demo_generator --scenario demo_paper)')
+@pytest.mark.timeout(600)
+def test_full_corpus_blind_recovery_and_paper_counts():
+    """The full-size demo_paper corpus (~30 s on 2 cores): the four counts, by the generator's
+    truth and by the blind analysis, within +-10 % of the paper's; latency, axis, sign, rho and
+    the dead band (+-0.01) against the truth."""
+    import yaml
+    doc = yaml.safe_load((FULL / 'corpus.yaml').read_text())
+    op, truth = doc['scenario']['operator'], doc['counts']
+    res = analyze(FULL, None, CONFIG)
+    for k, paper in PAPER_COUNTS.items():
+        assert truth[k] == pytest.approx(paper, rel=0.10), ('truth', k)
+        assert res.counts[k] == pytest.approx(paper, rel=0.10), ('analysis', k)
+    assert res.latency_ms == pytest.approx(doc['scenario']['timing']['latency_ms'], abs=10.0)
+    b = res.behaviour
+    assert (b.axis, b.sign) == (op['corrective_axis'], op['sign'])
+    rho_truth = doc['truth_summary']['spearman_chunk_valid'][op['corrective_axis']]
+    assert b.axes[b.axis_index].rho == pytest.approx(rho_truth, abs=0.05)
+    assert b.dead_band.dead_band == pytest.approx(op['dead_band'], abs=0.01)
