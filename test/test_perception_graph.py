@@ -95,8 +95,12 @@ def test_every_frame_gets_features_with_its_stamp_and_they_match_the_truth(start
             truth = dict(listener.truth)
     finally:
         listener.close()
+    # Discovery is per pair of nodes: the first frames may reach this test before perception has
+    # matched phantom_sim. From perception's first message on, every frame the test saw (except
+    # the last few still in flight) has its features.
+    first = min(feats)
+    frames = [t for t in frames if t >= first]
     assert len(frames) >= 100
-    # Every frame the test saw, except the last few still in flight, has its features.
     missing = [t for t in frames[:-3] if t not in feats]
     assert not missing, f'{len(missing)} of {len(frames)} frames without features'
     assert set(feats) <= set(frames) | set(truth)   # no invented stamps

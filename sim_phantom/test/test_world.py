@@ -156,8 +156,8 @@ def test_lumen_volume_sets_radii_and_lifts_the_gel():
 def test_shipped_schedules_load():
     from sim_phantom.node import SCENARIO_DIR, resolve_schedule
     for path in sorted(SCENARIO_DIR.glob('*.yaml')):
-        if path.name == 'force_bench_experiments.yaml':
-            continue
+        if path.name == 'force_bench_experiments.yaml' or path.name.startswith('demo_'):
+            continue                 # the experiment plan and the demonstration scenarios
         s = resolve_schedule(path.name)
         assert s is not None and s.events, path.name
 

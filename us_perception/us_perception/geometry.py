@@ -27,9 +27,9 @@ class GeometryError(ValueError):
 class SectorGeometry:
     """The probe (lengths in m, angles in degrees) and the sector image it is converted to.
 
-    Defaults: the simulator's C10UR-like probe (sim_phantom/ultrasound/probe.py): 50 mm radius,
+    Defaults: the simulator's C10UR-like probe (its ultrasound/probe.py): 50 mm radius,
     70 deg field of view, 18 cm depth, 128 beams x 512 samples; a 256 x 192 sector image
-    (1.03 mm pixels; both sides divisible by 16 for the U-Net's four poolings).
+    (1.03 mm pixels; both sides divisible by 32 for the U-Net: 2x pooling in, four poolings).
     """
 
     radius_m: float = 0.05

@@ -82,9 +82,9 @@ class PerceptionParams:
                                       f'{", ".join(sorted(REGISTRY))}, got {self.segmenter!r}')
         for name, value in (('sector_width_px', self.sector_width_px),
                             ('sector_height_px', self.sector_height_px)):
-            if value % 16 and self.segmenter != 'classical':
-                raise ParameterValueError(name, f'must be divisible by 16 for the U-Net, got '
-                                          f'{value}')
+            if value % 32 and self.segmenter != 'classical':
+                raise ParameterValueError(name, f'must be divisible by 32 for the U-Net (2x '
+                                          f'pooling in, four poolings), got {value}')
         try:
             self.pipeline_config()
         except ValueError as exc:
