@@ -21,7 +21,7 @@ from rus_common import qos
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from rus_interfaces.msg import ImageFeatures
-from us_perception.geometry import GeometryError
+from us_perception.geometry import GeometryError, ScanConverter
 from us_perception.params import PerceptionParams
 from us_perception.pipeline import PerceptionPipeline
 from us_perception.segmenters import ModelError, make_segmenter
@@ -60,7 +60,6 @@ class PerceptionNode(Node):
         cfg = p.pipeline_config()
         g = cfg.geometry
         try:
-            from us_perception.geometry import ScanConverter
             conv = ScanConverter(g)
             seg = make_segmenter(p.segmenter, model_path=p.model_path or None, threads=p.threads,
                                  shape=conv.sector_shape, sector_mask=conv.sector)
