@@ -54,7 +54,6 @@ class AnalysisConfig:
     latency_ms: float | None = None
     """Use this latency instead of estimating it."""
     bins: tuple[float, ...] = DEFAULT_BINS
-    bootstrap: int = 30
     curves_kept: int = 40
     """Per-session latency curves kept for the figure (the first sessions in id order)."""
     progress: bool = True
@@ -404,7 +403,7 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
                   sessions_truncated=sum(r.status == 'truncated' for r in ordered),
                   frames=sum(r.frames for r in ok), moves=sum(r.accepted_moves for r in ok),
                   latency_sessions=pooled.sessions)
-    beh = behaviour(np.asarray(theta), np.asarray(dxs), config.bins, config.bootstrap,
+    beh = behaviour(np.asarray(theta), np.asarray(dxs), config.bins,
                     move_theta=np.asarray(m_theta), move_dx=np.asarray(m_dx)) \
         if len(dxs) >= 10 else None
     result = Result(tau_ms, pooled_curve, curves, ordered, beh, counts,

@@ -27,8 +27,7 @@ last valid frame before its move (target-present chunks only).
   0.010, the posterior mean 0.043 +- 0.010 (flat prior on s: 0.038 +- 0.009; 120 sessions:
   0.039 +- 0.005; all 268: 0.036; README). The data are binned in |dx| at 1e-3, so a fit
   costs the same for any corpus size and needs no bootstrap. Chance is fixed at 1/2: inside
-  the dead band the corrective axis still moves, with either sign. ``dead_band_onset_mle``
-  (the maximum) and ``dead_band_step_mle`` (s = 0) are kept for comparison.
+  the dead band the corrective axis still moves, with either sign.
 """
 
 from __future__ import annotations
@@ -111,102 +110,7 @@ def bin_fractions(abs_dx: np.ndarray, corr: np.ndarray,
     return tuple(out)
 
 
-def _step_scan(a: np.ndarray, c: np.ndarray, max_dead_band: float) -> tuple[float, float, float]:
-    """(d, p, log-likelihood gain over chance) of the step-from-chance model."""
-    order = np.argsort(a, kind='stable')
-    a, c = a[order], c[order].astype(float)
-    n = a.size
-    # Candidate i: points i..n-1 are above the step (d = a[i]); suffix sums of c.
-    k = np.cumsum(c[::-1])[::-1]                 # corrective count in i..n-1
-    m = n - np.arange(n)                         # points in i..n-1
-    p = np.clip(k / m, 0.5, 1.0 - 1e-12)
-    gain = k * np.log(p / 0.5) + (m - k) * np.log((1.0 - p) / 0.5)
-    # Ties: d is the first point of a run of equal |dx|.
-    first = np.ones(n, bool)
-    first[1:] = a[1:] != a[:-1]
-    gain = np.where(first & (a <= max_dead_band), gain, -np.inf)
-    i = int(np.argmax(gain))
-    # The step lies between the last point below and the first above: take the midpoint.
-    d = a[i] if i == 0 else 0.5 * (a[i - 1] + a[i])
-    return float(d), float(k[i] / m[i]), float(gain[i])
-
-
-def dead_band_step_mle(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: float = 0.2,
-                       bootstrap: int = 200, seed: int = 0) -> DeadBand:
-    """The step-from-chance dead band (module docstring) and a 90 % bootstrap interval."""
-    a = np.asarray(abs_dx, float)
-    c = np.asarray(corr, bool)
-    if a.size < 10:
-        return DeadBand(float('nan'), float('nan'), float('nan'), float('nan'), float('nan'))
-    d, p, gain = _step_scan(a, c, max_dead_band)
-    rng = np.random.default_rng(seed)
-    boots = []
-    for _ in range(bootstrap):
-        idx = rng.integers(0, a.size, a.size)
-        boots.append(_step_scan(a[idx], c[idx], max_dead_band)[0])
-    lo, hi = (np.quantile(boots, [0.05, 0.95]) if boots else (math.nan, math.nan))
-    return DeadBand(d, p, float(lo), float(hi), gain)
-
-
-ONSET_SCALES = (0.0, 0.0025, 0.005, 0.01, 0.015, 0.02, 0.03, 0.045, 0.06)
 BIN_WIDTH = 1e-3
-
-
-def _onset_fit(a: np.ndarray, c: np.ndarray, max_dead_band: float,
-               scales: tuple[float, ...]) -> tuple[float, float, float, float]:
-    """(d, s, p, log-likelihood gain over chance) of the hinge-exponential model."""
-    nb = int(math.ceil(min(float(a.max()), 0.5) / BIN_WIDTH)) + 1
-    idx = np.minimum((a / BIN_WIDTH).astype(int), nb - 1)
-    n = np.bincount(idx, minlength=nb).astype(float)
-    k = np.bincount(idx, weights=c.astype(float), minlength=nb)
-    centre = (np.arange(nb) + 0.5) * BIN_WIDTH
-    ds = np.arange(0.0, max_dead_band + BIN_WIDTH / 2, BIN_WIDTH)
-    keep = n > 0
-    n, k, centre = n[keep], k[keep], centre[keep]
-    penalty = 0.5 * math.log(max(a.size, 2))         # BIC price of the rise parameter s
-    best = (-np.inf, 0.0, 0.0, 0.5)
-    for s in scales:
-        over = centre[None, :] - ds[:, None]                        # (D, B)
-        if s == 0.0:
-            q = (over >= 0).astype(float)
-        else:
-            q = np.where(over >= 0, -np.expm1(-np.clip(over, 0, None) / s), 0.0)
-        p = np.full(ds.size, 0.9)
-        for _ in range(8):
-            P = np.clip(0.5 + (p[:, None] - 0.5) * q, 1e-9, 1 - 1e-9)
-            g = (q * (k / P - (n - k) / (1 - P))).sum(1)
-            h = -(q ** 2 * (k / P ** 2 + (n - k) / (1 - P) ** 2)).sum(1)
-            step = np.where(h < 0, g / np.where(h < 0, h, -1.0), 0.0)
-            p = np.clip(p - step, 0.5, 1 - 1e-6)
-        P = np.clip(0.5 + (p[:, None] - 0.5) * q, 1e-12, 1 - 1e-12)
-        ll = (k * np.log(P / 0.5) + (n - k) * np.log((1 - P) / 0.5)).sum(1)
-        if s > 0.0:
-            ll = ll - penalty
-        i = int(np.argmax(ll))
-        if ll[i] > best[0] + 1e-9:
-            best = (float(ll[i]), float(ds[i]), s, float(p[i]))
-    gain, d, s, p = best
-    return d, s, p, gain
-
-
-def dead_band_onset_mle(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: float = 0.2,
-                        scales: tuple[float, ...] = ONSET_SCALES, bootstrap: int = 100,
-                        seed: int = 0) -> DeadBand:
-    """The hinge-exponential dead band (module docstring) and a 90 % bootstrap interval."""
-    a = np.asarray(abs_dx, float)
-    c = np.asarray(corr, bool)
-    ok = np.isfinite(a)
-    a, c = a[ok], c[ok]
-    if a.size < 10:
-        return DeadBand(float('nan'), float('nan'), float('nan'), float('nan'), float('nan'))
-    d, s, p, gain = _onset_fit(a, c, max_dead_band, scales)
-    rng = np.random.default_rng(seed)
-    boots = []
-    for _ in range(bootstrap):
-        i = rng.integers(0, a.size, a.size)
-        boots.append(_onset_fit(a[i], c[i], max_dead_band, scales)[0])
-    lo, hi = (np.quantile(boots, [0.05, 0.95]) if boots else (math.nan, math.nan))
-    return DeadBand(d, p, float(min(lo, d)), float(max(hi, d)), gain, s)
 
 
 RISE_SCALES = (0.0, 0.0025, 0.005, 0.0075, 0.01, 0.015, 0.02, 0.03, 0.04, 0.06, 0.08, 0.1)
@@ -263,13 +167,12 @@ def dead_band_posterior(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: 
 
 
 def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFAULT_BINS,
-              bootstrap: int = 30, *, move_theta: np.ndarray | None = None,
+              *, move_theta: np.ndarray | None = None,
               move_dx: np.ndarray | None = None) -> Behaviour:
     """All of Fig. 2g. rho, axis and sign from per-chunk theta (n, 3) deg and dx (n,)
     (target-present, gate-valid chunks); the corrective fraction per bin and the dead band from
     per-move theta and dx when given (a move is one decision: its chunks share its dx, and its
-    whole rotation carries its sign far better than a short tail chunk), else from the chunks.
-    ``bootstrap`` is unused (the dead band's interval is its posterior's) and kept for callers."""
+    whole rotation carries its sign far better than a short tail chunk), else from the chunks."""
     theta = np.asarray(theta, float).reshape(-1, 3)
     dx = np.asarray(dx, float)
     axes = axis_correlations(theta, dx)

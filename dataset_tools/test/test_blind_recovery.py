@@ -25,7 +25,7 @@ AXES = ('theta_x', 'theta_y', 'theta_z')
 SCENARIOS = ('demo_paper', 'demo_flipped', 'demo_yaw')
 SESSIONS = 30
 SEED = int(os.environ.get('BLIND_RECOVERY_SEED', '11'))
-CONFIG = AnalysisConfig(backend='onnx', workers=2, progress=False, bootstrap=0)
+CONFIG = AnalysisConfig(backend='onnx', workers=2, progress=False)
 
 
 @pytest.fixture(scope='module', params=SCENARIOS)

@@ -21,7 +21,7 @@ TRUTHS = {
     'other': SynthParams(latency_s=0.12, axis=0, sign=1, dead_band=0.05, p_correct=0.85,
                          session_s=30.0, still_s=(0.6, 1.2), move_s=(0.5, 3.0), seed=12),
 }
-CONFIG = AnalysisConfig(backend='classical', workers=2, progress=False, bootstrap=50)
+CONFIG = AnalysisConfig(backend='classical', workers=2, progress=False)
 
 
 def true_rho(corpus: Path, axis: int) -> float:
@@ -100,7 +100,7 @@ def bad_corpus(tmp_path_factory):
 @pytest.mark.timeout(600)
 def test_bad_input_is_reported_not_fatal(bad_corpus, tmp_path):
     res = analyze(bad_corpus, tmp_path, AnalysisConfig(backend='classical', workers=2,
-                                                       progress=False, bootstrap=10))
+                                                       progress=False))
     by = {r.session: r for r in res.reports}
     assert by['nostill0'].status == 'skipped' and by['nostill0'].reason == 'no_stills'
     assert by['noframe0'].status == 'skipped' and by['noframe0'].reason == 'no_frames'

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dataset_tools.splits import split_of
-from dataset_tools.stats import behaviour, bin_fractions, dead_band_onset_mle, dead_band_step_mle
+from dataset_tools.stats import behaviour, bin_fractions, dead_band_posterior
 
 
 def _behaviour(n, axis, sign, dead_band, p_hi, seed, scale=0.0):
@@ -26,7 +26,7 @@ def _behaviour(n, axis, sign, dead_band, p_hi, seed, scale=0.0):
 def test_blind_axis_sign_dead_band(axis, sign, dead_band, p_hi, scale):
     theta, dx = _behaviour(3000, axis, sign, dead_band, p_hi, scale=scale,
                            seed=axis * 10 + int(dead_band * 100))
-    b = behaviour(theta, dx, bootstrap=5)
+    b = behaviour(theta, dx)
     assert b.axis_index == axis and b.sign == sign
     assert b.dead_band.dead_band == pytest.approx(dead_band, abs=0.01)
     assert b.dead_band.ci_low <= b.dead_band.dead_band <= b.dead_band.ci_high
@@ -38,9 +38,8 @@ def test_blind_axis_sign_dead_band(axis, sign, dead_band, p_hi, scale):
 def test_no_dead_band_and_no_behaviour():
     rng = np.random.default_rng(1)
     a = rng.uniform(0, 0.2, 2000)
-    assert dead_band_step_mle(a, rng.random(2000) < 0.9).dead_band < 0.01
-    assert dead_band_onset_mle(a, rng.random(2000) < 0.9, bootstrap=5).dead_band < 0.01
-    db = dead_band_step_mle(a[:5], np.ones(5, bool))
+    assert dead_band_posterior(a, rng.random(2000) < 0.9).dead_band < 0.01
+    db = dead_band_posterior(a[:5], np.ones(5, bool))
     assert db.dead_band != db.dead_band          # NaN: too few
 
 
