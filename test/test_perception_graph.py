@@ -95,15 +95,16 @@ def test_every_frame_gets_features_with_its_stamp_and_they_match_the_truth(start
             truth = dict(listener.truth)
     finally:
         listener.close()
-    # Discovery is per pair of nodes: the first frames may reach this test before perception has
-    # matched phantom_sim. From perception's first message on, every frame the test saw (except
-    # the last few still in flight) has its features.
-    first = min(feats)
+    # Discovery is per pair of nodes: perception may match phantom_sim before or after this test
+    # does. From the later of the two first messages on, every frame the test saw (except the
+    # last few still in flight) has its features, and every feature has a frame's stamp.
+    first = max(min(feats), min(frames))
     frames = [t for t in frames if t >= first]
     assert len(frames) >= 100
     missing = [t for t in frames[:-3] if t not in feats]
     assert not missing, f'{len(missing)} of {len(frames)} frames without features'
-    assert set(feats) <= set(frames) | set(truth)   # no invented stamps
+    invented = {t for t in feats if t >= first} - set(frames) - set(truth)
+    assert not invented, f'{len(invented)} feature stamps match no frame'
     conv = ScanConverter()
     fx = FeatureExtractor(conv.sector, conv.geometry.edge_band(2), GateParams())
     checked = 0

@@ -353,10 +353,18 @@ class BagReader:
 
     def _file_messages(self, scan: McapScan, wanted: set[str] | None, start_ns: int | None,
                        stop_ns: int | None, run: _Run) -> Iterator[BagMessage]:
-        groups = sorted((g for g in scan.groups
-                         if (start_ns is None or g.end_ns >= start_ns)
-                         and (stop_ns is None or g.start_ns < stop_ns)),
-                        key=lambda g: (g.start_ns, g.order))
+        # A chunk header's times are not covered by its CRC. One that contradicts itself
+        # (start after end) is read first, so its messages still come out in order.
+        groups = []
+        for g in scan.groups:
+            if g.start_ns > g.end_ns:
+                run.notes.append(f'{scan.path}: chunk at byte {g.offset} has start time after '
+                                 'end time; read first, whatever its times')
+                g = g._replace(start_ns=-1, end_ns=2**64)
+            if (start_ns is None or g.end_ns >= start_ns) \
+                    and (stop_ns is None or g.start_ns < stop_ns):
+                groups.append(g)
+        groups.sort(key=lambda g: (g.start_ns, g.order))
         loaded: set[int] = set()
         heap: list[tuple[int, int, int, BagMessage]] = []
         try:
@@ -370,11 +378,19 @@ class BagReader:
                     g = groups[gi]
                     gi += 1
                     loaded.add(g.order)
+                    late = 0
                     for k, m in enumerate(self._load(f, scan, g, loaded, run)):
                         if (wanted is None or m.topic in wanted) \
                                 and (start_ns is None or m.log_time_ns >= start_ns) \
                                 and (stop_ns is None or m.log_time_ns < stop_ns):
+                            if run.last is not None and m.log_time_ns < run.last:
+                                late += 1              # its header claimed a later start
+                                continue
                             heapq.heappush(heap, (m.log_time_ns, g.order, k, m))
+                    if late:
+                        run.notes.append(f'{scan.path}: chunk at byte {g.offset} starts before '
+                                         f'its header says; {late} messages older than ones '
+                                         'already read skipped')
                     continue
                 if not heap:
                     return

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import signal
+import struct
 import subprocess
 import sys
 import textwrap
@@ -84,6 +85,26 @@ def test_damaged_bytes_raise_nothing_but_bag_error(full_bag, tmp_path, flips) ->
     assert all(m.topic in ('/topic_0', '/topic_1', '/topic_2') for m in got)
     assert [m.log_time_ns for m in got] == sorted(m.log_time_ns for m in got)
     assert reader.report.messages == len(got)
+
+
+@pytest.mark.parametrize('bit', [62, 48, 27])
+def test_a_chunk_header_with_a_wrong_start_time_still_reads_in_order(full_bag, tmp_path,
+                                                                     bit) -> None:
+    """Chunk header times are outside the CRC. Bits 62 and 48 put chunk 4's start after its
+    end (found by the fuzz test above); bit 27 moves it 134 ms later, still before its end."""
+    data, _ = full_bag
+    scan_path = tmp_path / 'ok.mcap'
+    scan_path.write_bytes(data)
+    g = McapScan(scan_path).groups[3]
+    head = g.offset - (8 + 8 + 8 + 4 + 4 + len(g.compression) + 8)   # chunk record body
+    assert struct.unpack_from('<Q', data, head)[0] == g.start_ns == 150 * PERIOD_NS
+    damaged = bytearray(data)
+    damaged[head + bit // 8] ^= 1 << (bit % 8)
+    (tmp_path / 'bad.mcap').write_bytes(bytes(damaged))
+    assert (McapScan(tmp_path / 'bad.mcap').groups[3].start_ns > g.end_ns) == (bit > 27)
+    numbers, report = read_numbers(tmp_path / 'bad.mcap')
+    assert numbers == list(range(N))
+    assert ('start time after end time' in report.error) == (bit > 27)
 
 
 def test_tiny_and_empty_files(tmp_path) -> None:
