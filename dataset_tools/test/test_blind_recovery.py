@@ -110,19 +110,13 @@ FULL = Path(__file__).resolve().parents[2] / 'build' / 'demo_corpus'
 def test_dead_band_full_corpus_truth_labels():
     """On the full-size demo_paper corpus's own truth (sign-match labels of the gate-valid
     moves), the estimator lands within +-0.01 of the operator's dead band."""
-    import numpy as np
     import yaml
 
     from dataset_tools.stats import dead_band_posterior
     doc = yaml.safe_load((FULL / 'corpus.yaml').read_text())
     truth_db = doc['scenario']['operator']['dead_band']
-    a, c = [], []
-    for f in sorted((FULL / 'truth').glob('*.json')):
-        for m in json.loads(f.read_text())['moves']:
-            if m['dx_pre'] is not None and m['sign_match'] is not None and m['valid_pre']:
-                a.append(abs(m['dx_pre']))
-                c.append(m['sign_match'])
-    db = dead_band_posterior(np.asarray(a), np.asarray(c, bool))
+    truths = [json.loads(f.read_text()) for f in sorted((FULL / 'truth').glob('*.json'))]
+    db = dead_band_posterior(*truth_stats.move_labels(truths))
     assert db.dead_band == pytest.approx(truth_db, abs=0.01)
 
 

@@ -222,7 +222,10 @@ def test_corrective_moves_follow_the_model(corpora, name):
             assert abs(m['dx_perceived']) > op.dead_band
             # the demonstrated sign about the chosen axis ...
             assert np.sign(m['commanded_rotvec_deg'][ax]) == op.sign * np.sign(m['dx_perceived']) \
-                or abs(m['commanded_rotvec_deg'][ax]) < 3.0 * op.correction_noise_deg
+                or abs(m['commanded_rotvec_deg'][ax]) < (3.0 * op.correction_noise_cv
+                                                         * op.correction_fraction[1]
+                                                         * abs(m['dx_perceived'])
+                                                         / op.gain_per_deg)
             # ... and the image does get better
             if m['dx_post'] is not None and abs(m['dx_pre']) > 0.05:
                 assert abs(m['dx_post']) < abs(m['dx_pre'])

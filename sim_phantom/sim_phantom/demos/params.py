@@ -77,8 +77,11 @@ class OperatorParams:
     """The operator's learnt |d dx / d theta| (dx per degree) that sizes a corrective rotation."""
     correction_fraction: tuple[float, float] = (0.3, 0.8)
     """Fraction of the perceived offset a corrective move removes (uniform)."""
-    correction_noise_deg: float = 2.5
-    """SD of the corrective-axis rotation around the intended value, deg."""
+    correction_noise_cv: float = 0.35
+    """SD of the corrective-axis rotation around the intended value, as a fraction of it
+    (signal-dependent motor noise: a deliberate correction keeps its sign, P(flip) =
+    Phi(-1/cv), 0.2 % at 0.35; an additive SD would flip the smallest corrections, those just
+    beyond the dead band, and move the observable onset of corrective moves out past it)."""
     random_rot_sd_deg: tuple[float, float, float] = (2.0, 4.0, 3.0)
     """SD of the random rotation about (x, y, z) of every move, deg (non-corrective axes, and
     the corrective axis of a non-corrective move)."""
@@ -129,7 +132,8 @@ class OperatorParams:
         _check(len(self.random_rot_sd_deg) == 3, f'{n}.random_rot_sd_deg', 'needs 3 values')
         for i, v in enumerate(self.random_rot_sd_deg):
             _finite(f'{n}.random_rot_sd_deg[{i}]', v, 0.0, 30.0)
-        for name in ('correction_noise_deg', 'revert_gain', 'random_slide_sd_m',
+        _finite(f'{n}.correction_noise_cv', self.correction_noise_cv, 0.0, 1.0)
+        for name in ('revert_gain', 'random_slide_sd_m',
                      'slide_noise_m', 'tremor_deg', 'still_extra_mean_s'):
             _finite(f'{n}.{name}', getattr(self, name), 0.0)
         _finite(f'{n}.pivot_height_m', self.pivot_height_m, -1.0, 1.0)

@@ -204,7 +204,7 @@ def simulate_session(cfg: DemoConfig, index: int) -> SessionData:
                 k_frac = float(r_op.uniform(*op.correction_fraction))
                 rot[axis] = (op.sign * math.copysign(1.0, dx_perceived) * k_frac
                              * abs(dx_perceived) / op.gain_per_deg
-                             + r_op.normal(0.0, op.correction_noise_deg))
+                             * (1.0 + r_op.normal(0.0, op.correction_noise_cv)))
                 # The hand completes what the rotation does not: image shift of the lumen is
                 # -(depth + pivot height) theta_y from the rotation and -u from a slide u.
                 u = (k_frac * dx_perceived * percept.width_m

@@ -60,6 +60,18 @@ def spearman(truths: list[dict[str, Any]], per: str = 'move',
     return out
 
 
+def move_labels(truths: Iterable[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """|dx_pre| and the sign-match label of every target-present, gate-valid move: what a blind
+    analysis estimates the dead band from, here without perception or IMU error."""
+    a, c = [], []
+    for t in truths:
+        for mv in t['moves']:
+            if mv['dx_pre'] is not None and mv['sign_match'] is not None and mv['valid_pre']:
+                a.append(abs(mv['dx_pre']))
+                c.append(bool(mv['sign_match']))
+    return np.asarray(a, float), np.asarray(c, bool)
+
+
 def corrective_fraction(truths: list[dict[str, Any]], op: OperatorParams,
                         edges: tuple[float, ...] | None = None) -> list[dict[str, Any]]:
     """Per |dx_pre| bin: the fraction of target-present moves whose rotation about the corrective

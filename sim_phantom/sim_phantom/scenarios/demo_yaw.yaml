@@ -12,7 +12,7 @@ operator:
   p_corrective_max: 0.8
   corrective_scale: 0.02
   gain_per_deg: 0.006
-  correction_noise_deg: 1.5
+  correction_noise_cv: 0.45
   pivot_height_m: 0.15
   random_rot_sd_deg: [2.0, 3.0, 3.0]
   still_min_s: 0.5
