@@ -11,8 +11,13 @@ Reduction: the pooled curve's peak is the latency tau, removed once for every se
 Stage 2 (per session): for each accepted move, the frames whose content time (stamp - tau) is at
 or before the move's onset: the 20 preceding frames (their stamps are recorded) and the features
 of the latest valid one (``features.py``), read by time window so only the chunks around each
-move are decompressed. Rows stream to ``chunks.csv``; the parent keeps per chunk only theta and
-dx for the statistics (tens of bytes per chunk).
+move are decompressed. **Still check**: the features of the first frame whose content lies in
+the still before the move, too; when both are valid and their dx differ by more than
+``still_dx_tol``, the image was moving in what the IMU called a still (a slow or sliding part of
+a move: the gyro sees rotation only) and the move's dx is not the one its decision was made at:
+the move stays in chunks.csv and rho, but not in the per-move corrective fraction and dead band
+(counted as ``moves_pre_moving``). Rows stream to ``chunks.csv``; the parent keeps per chunk
+only theta and dx for the statistics (tens of bytes per chunk).
 
 A session that cannot be used is skipped with a reason (no frames, no IMU, no stills, no
 accepted move, unreadable); a truncated bag is used up to its last valid message and reported.
@@ -50,6 +55,9 @@ class AnalysisConfig:
     model_path: str | None = None
     preceding_frames: int = 20
     fallback_frames: int = 2
+    still_dx_tol: float = 0.005
+    """Largest dx change across the still before a move for its dx to count (module docstring);
+    a held probe's frames agree to ~0.001."""
     workers: int = 2
     latency_ms: float | None = None
     """Use this latency instead of estimating it."""
@@ -63,6 +71,9 @@ class AnalysisConfig:
             raise ValueError(f'AnalysisConfig.workers: must be >= 1, got {self.workers}')
         if self.preceding_frames < 1 or self.fallback_frames < 0:
             raise ValueError('AnalysisConfig: preceding_frames >= 1, fallback_frames >= 0')
+        if not (math.isfinite(self.still_dx_tol) and self.still_dx_tol > 0):
+            raise ValueError('AnalysisConfig.still_dx_tol: must be a finite number > 0, got '
+                             f'{self.still_dx_tol!r}')
 
 
 class SessionRef(NamedTuple):
@@ -178,8 +189,12 @@ def stage1(ref: SessionRef, r_ps: np.ndarray, config: AnalysisConfig, work: Path
     if not accepted:
         return _skip(ref, 'no_moves', **base)
     status = 'truncated' if info.truncated else 'ok'
+    # The still each accepted move leaves: the one that ends at its anchor a.
+    still_start = {m.index: next((a for a, b in seg.stills if a <= m.anchor_a_ns <= b),
+                                 m.anchor_a_ns) for m in accepted}
     with open(_park(work, ref.id), 'wb') as f:
-        pickle.dump((accepted, seg.chunks, data.frames.t_ns), f, pickle.HIGHEST_PROTOCOL)
+        pickle.dump((accepted, seg.chunks, data.frames.t_ns, still_start), f,
+                    pickle.HIGHEST_PROTOCOL)
     return Stage1(SessionReport(ref.id, split_of(ref.id), status, '', **base), curve)
 
 
@@ -206,6 +221,9 @@ class MoveRecord(NamedTuple):
     theta: tuple[float, float, float]
     dx: float
     valid: bool
+    still_dx_change: float
+    """|dx| change from the still's first frame to the pre-move frame (NaN: not measurable,
+    e.g. one frame in the still or an invalid first frame)."""
 
 
 def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
@@ -214,13 +232,14 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
     """Pre-move frames and features of one parked session's accepted moves -> chunk rows and
     move rows."""
     with open(_park(work, ref.id), 'rb') as f:
-        moves, chunks, t_fr = pickle.load(f)
+        moves, chunks, t_fr, still_start = pickle.load(f)
     _park(work, ref.id).unlink()
     ex = extractor or _extractor(config)
     split = split_of(ref.id)
     content = t_fr - tau_ns
     per_move: dict[int, tuple[FrameFeatures, int, int, int]] = {}
     plan: list[tuple[int, list[int]]] = []
+    check: dict[int, int] = {}                 # move -> first frame showing its still
     for mv in moves:
         last = int(np.searchsorted(content, mv.onset_ns, side='right')) - 1
         if last < 0:
@@ -230,11 +249,15 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
         cand = list(range(last, max(first, last - config.fallback_frames) - 1, -1))
         per_move[mv.index] = (NO_FRAME, last - first + 1, int(t_fr[first]), int(t_fr[last]))
         plan.append((mv.index, cand))
+        k = int(np.searchsorted(content, still_start[mv.index], side='left'))
+        if k < cand[-1]:
+            check[mv.index] = k
     windows = []
-    for _, cand in plan:
-        lo, hi = int(t_fr[cand[-1]]), int(t_fr[cand[0]])
+    for mi, cand in plan:
+        lo, hi = int(t_fr[check.get(mi, cand[-1])]), int(t_fr[cand[0]])
         windows.append((lo - 50_000_000, hi + 500_000_000))   # log time >= stamp
-    wanted = {int(t_fr[i]) for _, cand in plan for i in cand}
+    wanted = {int(t_fr[i]) for _, cand in plan for i in cand} | {int(t_fr[k])
+                                                                  for k in check.values()}
     frames: dict[int, np.ndarray] = {}
     if windows:
         for stamp, px in read_frames(ref.path, _merge(windows)):
@@ -254,6 +277,15 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
                 break
         _, n, a, b = per_move[mi]
         per_move[mi] = (best or NO_FRAME, n, a, b)
+    change: dict[int, float] = {}
+    for mi, k in check.items():
+        px = frames.get(int(t_fr[k]))
+        best = per_move[mi][0]
+        if px is None or not best.valid:
+            continue
+        feat = ex.features(int(t_fr[k]), px)
+        if feat.valid:
+            change[mi] = abs(best.dx - feat.dx)
     by_index = {m.index: m for m in moves}
     rows = []
     for c in chunks:
@@ -263,7 +295,8 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
                                 feat.largest_component_fraction, feat.coupling_quality,
                                 feat.valid, feat.gate_reason, feat.stamp_ns, n, a, b))
     move_rows = [MoveRecord(ref.id, m.index, m.theta_deg, per_move[m.index][0].dx,
-                            per_move[m.index][0].valid) for m in moves]
+                            per_move[m.index][0].valid, change.get(m.index, math.nan))
+                 for m in moves]
     return rows, move_rows
 
 
@@ -364,7 +397,7 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
         m_theta: list[tuple[float, float, float]] = []
         m_dx: list[float] = []
         durations: dict[tuple[str, int], float] = {}
-        counts = dict(chunks=0, target_chunks=0)
+        counts = dict(chunks=0, target_chunks=0, moves_pre_moving=0)
         csv_file = open(out_dir / 'chunks.csv', 'w', newline='') if out_dir else None
         try:
             writer = csv.writer(csv_file) if csv_file else None
@@ -379,6 +412,9 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
                 rows, mrows = got
                 for m in mrows:
                     if m.valid and math.isfinite(m.dx):
+                        if m.still_dx_change > config.still_dx_tol:     # NaN: kept
+                            counts['moves_pre_moving'] += 1
+                            continue
                         m_theta.append(m.theta)
                         m_dx.append(m.dx)
                 n_target = 0

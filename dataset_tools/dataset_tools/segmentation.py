@@ -17,6 +17,14 @@ move, so two checks over longer spans follow, both on the integrated rate (orien
   window each side) faster than ``drift_thr_rad_s`` (least-squares slope; tremor averages out
   over >= 0.4 s, a move does not) lies inside a slow move and is dropped.
 
+The bias b comes in **two passes**: the median rate of the quietest samples first (slow, long
+moves pull it), with a loose drift check (``first_pass_drift_rad_s``, 0.012 rad/s); then the
+median rate over the stills that pass found, and everything above again with the tight drift
+check (0.008 rad/s). With the first bias alone the tight check dropped true stills (a bias
+error of a few mrad/s is a drift) and the loose one let slow parts of 3-4 s moves through as
+stills, which split such moves (demo_flipped: 5 % of moves got a mid-move dx, +0.016 on the
+dead band).
+
 Moves are the gaps between consecutive stills, with anchors ``a`` (the last sample of the still
 before) and ``b`` (the first of the still after): the label theta_ab (Eq. 1) is insensitive to
 where exactly the motion starts.
@@ -66,7 +74,9 @@ class SegmentParams:
     """Guard only: the accelerometer SD of a held probe is its noise (~0.06 m/s^2)."""
     min_still_s: float = 0.05
     min_rotation_deg: float = 0.5
-    drift_thr_rad_s: float = 0.012
+    drift_thr_rad_s: float = 0.008
+    first_pass_drift_rad_s: float = 0.012
+    """The drift check of the first pass, before the bias is re-estimated from its stills."""
     fit_rate_hz: float = 50.0
     """The move-extent fit runs on the integrated rate resampled to this rate."""
     ramp_fits: int = 5
@@ -234,24 +244,36 @@ def segment(imu: ImuArrays, r_ps: np.ndarray,
     t = imu.t_ns
     dt = float(np.median(np.diff(t))) * 1e-9
     w = max(3, int(round(params.window_s / dt)))
-    rate = imu.gyro - gyro_bias(imu.gyro)
-    g_stat = np.linalg.norm(_moving_mean(rate, w), axis=1)
+    t_s = (t - t[0]) * 1e-9
+    half = w // 2
     m1 = _moving_mean(imu.accel, w)
     m2 = _moving_mean(imu.accel ** 2, w)
     a_stat = np.sqrt(np.clip(m2 - m1 ** 2, 0.0, None).sum(axis=1))
-    g_thr = float(np.clip(params.noise_factor * np.quantile(g_stat, 0.1),
-                          params.gyro_thr_rad_s, params.gyro_max_thr_rad_s))
     a_thr = params.accel_thr_m_s2
-    still = (g_stat < g_thr) & (a_stat < a_thr)
     min_still = max(1, int(round(params.min_still_s / dt)))
-    runs = [r for r in _runs(still) if r[1] - r[0] + 1 >= min_still]
-    # Orientation (small-angle, sensor frame) by integrating the bias-free rate.
-    t_s = (t - t[0]) * 1e-9
-    phi = np.concatenate([np.zeros((1, 3)), np.cumsum(0.5 * (rate[1:] + rate[:-1])
-                                                      * np.diff(t_s)[:, None], axis=0)])
-    half = w // 2
-    runs = _drop_drifting(runs, t_s, phi, half, params.drift_thr_rad_s)
-    runs = _join_tremor(runs, phi, math.radians(params.min_rotation_deg))
+
+    def still_runs(bias: np.ndarray, drift_thr: float
+                   ) -> tuple[np.ndarray, np.ndarray, float, list[tuple[int, int]]]:
+        rate = imu.gyro - bias
+        g_stat = np.linalg.norm(_moving_mean(rate, w), axis=1)
+        g_thr = float(np.clip(params.noise_factor * np.quantile(g_stat, 0.1),
+                              params.gyro_thr_rad_s, params.gyro_max_thr_rad_s))
+        still = (g_stat < g_thr) & (a_stat < a_thr)
+        runs = [r for r in _runs(still) if r[1] - r[0] + 1 >= min_still]
+        # Orientation (small-angle, sensor frame) by integrating the bias-free rate.
+        phi = np.concatenate([np.zeros((1, 3)), np.cumsum(0.5 * (rate[1:] + rate[:-1])
+                                                          * np.diff(t_s)[:, None], axis=0)])
+        runs = _drop_drifting(runs, t_s, phi, half, drift_thr)
+        return rate, phi, g_thr, _join_tremor(runs, phi, math.radians(params.min_rotation_deg))
+
+    # Two passes: the quietest samples give a first bias (moves bias it when they are slow and
+    # long), loose drift check; the median rate over those stills is the bias of the second
+    # pass, whose drift check can then be tight (a slow part of a move is no still).
+    bias = gyro_bias(imu.gyro)
+    _, _, _, runs = still_runs(bias, params.first_pass_drift_rad_s)
+    if runs:
+        bias = np.median(np.concatenate([imu.gyro[a:b + 1] for a, b in runs]), axis=0)
+    rate, phi, g_thr, runs = still_runs(bias, params.drift_thr_rad_s)
     mask = np.zeros(n, bool)
     for s, e in runs:
         mask[s:e + 1] = True

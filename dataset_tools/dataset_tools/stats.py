@@ -17,17 +17,17 @@ last valid frame before its move (target-present chunks only).
                                = 1/2 + A (1 - exp(-(a - d) / s))     for a >= d
 
   (s = 0 is a step from chance to 1/2 + A). The dead band is the **posterior mean** of d under
-  flat priors on a grid (d 0 .. 0.2 by 1e-3, A 0.01 .. 0.5; s = 0 with prior 1/2, the other
-  ``RISE_SCALES`` up to 0.1 sharing 1/2),
-  with s and A marginalised; its 90 % credible interval is the spread. Why not the maximum
-  likelihood: d and s trade off (a late sharp rise and an early slow one fit a few hundred
-  moves almost equally), so the joint maximum jumps between them: on the generator's own
-  sign-match labels of demo_paper (truth d = 0.03, 30-session subsets of the 268-session
-  corpus) the free MLE gives 0.042 +- 0.013, a BIC-priced MLE (the previous estimator) 0.053 +-
-  0.010, the posterior mean 0.043 +- 0.010 (flat prior on s: 0.038 +- 0.009; 120 sessions:
-  0.039 +- 0.005; all 268: 0.036; README). The data are binned in |dx| at 1e-3, so a fit
-  costs the same for any corpus size and needs no bootstrap. Chance is fixed at 1/2: inside
-  the dead band the corrective axis still moves, with either sign.
+  flat priors on a grid (d 0 .. 0.2 by 1e-3, A 0.01 .. 0.5, s over ``RISE_SCALES`` 0 .. 0.1,
+  the step one of them), with s and A marginalised; its 90 % credible interval is the spread.
+  Why not the maximum likelihood: d and s trade off (a late sharp rise and an early slow one
+  fit a few hundred moves almost equally), so the joint maximum jumps between them. Bias and
+  SD on labels drawn from the model at a corpus's own |dx| (README): a graded rise (s = 0.02,
+  d = 0.03) 0.031 +- 0.008 at 30 sessions, 0.030 +- 0.004 at 268; a step at 0.05 0.042 +-
+  0.007 at ~300 moves, 0.049 +- 0.001 at ~1,600. (A prior of 1/2 on the step, used before,
+  halved the step's small-sample bias but turned a chance jump in a graded rise's data into a
+  spike of posterior mass: +0.017 on the 268-session demo_flipped corpus.) The data are binned
+  in |dx| at 1e-3, so a fit costs the same for any corpus size and needs no bootstrap. Chance
+  is fixed at 1/2: inside the dead band the corrective axis still moves, with either sign.
 """
 
 from __future__ import annotations
@@ -119,14 +119,13 @@ RISE_STEPS = tuple(np.linspace(0.01, 0.5, 50))
 
 def dead_band_posterior(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: float = 0.2,
                         scales: tuple[float, ...] = RISE_SCALES,
-                        steps: tuple[float, ...] = RISE_STEPS, step_prior: float = 0.5
-                        ) -> DeadBand:
+                        steps: tuple[float, ...] = RISE_STEPS) -> DeadBand:
     """The hinge-exponential dead band as the posterior mean of d (module docstring), with its
     90 % credible interval, the most probable rise s and the fraction far above, 1/2 + A.
-    ``step_prior``: prior mass of the sharp step (s = 0); the graded rises share the rest (a
-    model average of step and rise, in place of choosing one by BIC: a flat prior over s pulls
-    the estimate of a true step ~0.007 low at ~250 moves, since any rise s > 0 can only start
-    earlier)."""
+    Flat priors over d, A and the grid of s (the sharp step s = 0 is one of its shapes): at the
+    paper's corpus size (~1,600 moves) this is unbiased for a step and for graded rises alike
+    (+-0.001; a prior favouring the step made a chance jump in a graded rise's data a spike of
+    posterior mass, +0.017 on one 268-session corpus)."""
     a = np.asarray(abs_dx, float)
     c = np.asarray(corr, bool)
     ok = np.isfinite(a)
@@ -153,10 +152,6 @@ def dead_band_posterior(abs_dx: np.ndarray, corr: np.ndarray, *, max_dead_band: 
         ll[i] = (k * np.log(P / 0.5) + (n - k) * np.log((1 - P) / 0.5)).sum(-1).T
     best = np.unravel_index(int(np.argmax(ll)), ll.shape)
     w = np.exp(ll - ll.max())
-    if 0.0 in scales and 0.0 < step_prior < 1.0 and len(scales) > 1:
-        prior = np.full(len(scales), (1.0 - step_prior) / (len(scales) - 1))
-        prior[list(scales).index(0.0)] = step_prior
-        w *= prior[:, None, None]
     wd = w.sum(axis=(0, 2))
     wd /= wd.sum()
     d = float((wd * ds).sum())

@@ -51,7 +51,10 @@ def test_blind_recovery(recovered):
     assert res.latency_ms == pytest.approx(p.latency_s * 1e3, abs=10.0)
     assert b.axis == AXES[p.axis]
     assert b.sign == p.sign
-    assert b.dead_band.dead_band == pytest.approx(p.dead_band, abs=0.01)
+    # ~300 moves: the dead band's SD is ~0.007 and a sharp step comes out ~0.008 low (flat
+    # prior over the rise shapes; 0.042 +- 0.007 for a step at 0.05, model labels), so +-0.02
+    # here; +-0.01 is the paper-size claim (benchmarks/blind_recovery.py).
+    assert b.dead_band.dead_band == pytest.approx(p.dead_band, abs=0.02)
     assert b.axes[p.axis].rho == pytest.approx(true_rho(corpus, p.axis), abs=0.05)
     assert res.counts['sessions'] == 24 and res.counts['sessions_skipped'] == 0
     # Far outside the dead band nearly every move corrects; inside it is near chance.
