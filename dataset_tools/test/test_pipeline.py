@@ -57,6 +57,8 @@ def test_blind_recovery(recovered):
     assert b.dead_band.dead_band == pytest.approx(p.dead_band, abs=0.02)
     assert b.axes[p.axis].rho == pytest.approx(true_rho(corpus, p.axis), abs=0.05)
     assert res.counts['sessions'] == 24 and res.counts['sessions_skipped'] == 0
+    # The probe is held in every still here: the still check drops (almost) no move.
+    assert res.counts['moves_pre_moving'] <= 0.02 * res.counts['moves']
     # Far outside the dead band nearly every move corrects; inside it is near chance.
     assert b.bins[-1].fraction > 0.8
     assert abs(b.bins[0].fraction - 0.5) < 0.2 if p.dead_band >= 0.03 else True
