@@ -6,21 +6,21 @@ dimc_controller:
     corrective_axis: theta_y
     corrective_axis_index: 1
     corrective_sign: -1
-    dead_band: 0.0374
+    dead_band: 0.0356
     demonstration:
       corpus: build/demo_corpus
       sessions: 267
-      frames: 45452
-      moves: 1801
-      chunks: 4076
-      target_chunks: 3371
-      latency_ms: 200.54
-      rho_theta_x: -0.0127
-      rho_theta_y: -0.5973
-      rho_theta_z: 0.0685
+      frames: 45310
+      moves: 1755
+      chunks: 4104
+      target_chunks: 3399
+      latency_ms: 199.46
+      rho_theta_x: -0.0
+      rho_theta_y: -0.6316
+      rho_theta_z: 0.0672
       dead_band_ci90:
-      - 0.033
-      - 0.043
-      corrective_fraction_above: 0.9
+      - 0.032
+      - 0.04
+      corrective_fraction_above: 0.92
       estimator: 'rus_dataset analyze: axis = argmax |Spearman rho(theta_i, dx)|,
         sign = sign(rho), dead band = step-from-chance MLE'
