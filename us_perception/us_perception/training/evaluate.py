@@ -58,6 +58,18 @@ def _stats(x: list[float]) -> dict:
             'max': float(a.max()), 'min': float(a.min())}
 
 
+def _shown(path: Path | None) -> str:
+    """A path as the results show it: relative to the working directory when inside it (the
+    committed results then name no machine's folders)."""
+    if path is None:
+        return ''
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)
+
+
 def evaluate(model_path: Path | None, *, backend: str = 'onnx', count: int = 800,
              no_contact: int = 300, cache: Path | None = None, threads: int = 2) -> dict:
     conv = ScanConverter(SectorGeometry())
@@ -91,7 +103,7 @@ def evaluate(model_path: Path | None, *, backend: str = 'onnx', count: int = 800
             area_err.append(abs(res.features.area - gtf.area) / gtf.area)
     nc_rejected = sum(pipe.process(p).features.gate_reason == 'no_coupling' for p in nc.polar)
     return {
-        'backend': backend, 'model': str(model_path) if backend != 'classical' else '',
+        'backend': backend, 'model': _shown(model_path) if backend != 'classical' else '',
         'test_frames': count, 'dice': _stats(dice_all),
         'dice_held_out': {k: _stats(v) for k, v in dice_by.items()},
         'dx_abs_error': _stats(dx_err), 'area_rel_error': _stats(area_err),
