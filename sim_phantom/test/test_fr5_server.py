@@ -235,8 +235,12 @@ def test_servo_cart_modes_0_and_1(rpc):
 
 def test_stop_motion_stops_a_servo_stream(emu, rpc, reader):
     rpc.ServoMoveStart()
-    for _ in range(5):
+    for _ in range(5):                     # a stream at its command period, as a client sends it
         servo_cart(rpc, 1, [0.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+        time.sleep(0.008)
+    # The controller runs on its own clock: under load all five commands can arrive before its
+    # first step, and a stop then would find the TCP still at home (a CI failure).
+    assert wait_for(lambda: rpc.GetActualTCPPose(0)[1] > HOME_TCP[0] + 0.1)
     assert rpc.StopMotion() == 0
     assert wait_for(lambda: rpc.GetRobotMotionDone() == [0, 1])
     reader.drain()
