@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 
 PAPER_TIME_CONSTANT_S = 12.0
 BENCH_STIFFNESS_N_PER_M = 374.0

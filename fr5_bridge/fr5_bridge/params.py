@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
 from fr5_bridge.servo import ServoLimits
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 
 BACKEND_HOSTS = {'sim': SIM_HOST, 'fr5': DEFAULT_ARM_HOST}
 HARD_MAX_LINEAR_SPEED_MM_S = 20.0          # = safety_supervisor HARD_MAX_LINEAR_SPEED_M_S
@@ -27,7 +27,7 @@ DEFAULT_TOOL_COORD = (0.0, 0.0, 185.0, 0.0, 0.0, 0.0)
 @dataclass(frozen=True)
 class BridgeParams:
     backend: str = param('sim', "Controller: 'sim' (emulator on 127.0.0.1) or 'fr5' (the arm)",
-                         read_only=True)
+                         read_only=True, choices=BACKEND_HOSTS)
     host: str = param('', 'Controller address; empty = by backend (sim 127.0.0.1, fr5 '
                       f'{DEFAULT_ARM_HOST})', read_only=True)
     rpc_port: int = param(RPC_PORT, 'XML-RPC command port', minimum=1, maximum=65535,
@@ -85,9 +85,6 @@ class BridgeParams:
 
     def __post_init__(self) -> None:
         validate(self)
-        if self.backend not in BACKEND_HOSTS:
-            raise ParameterValueError('backend', f"'{self.backend}' is not one of "
-                                      f'{", ".join(sorted(BACKEND_HOSTS))}')
         if self.max_step_mm / self.cmd_period_s > HARD_MAX_LINEAR_SPEED_MM_S + 1e-9:
             raise ParameterValueError('max_step_mm', f'{self.max_step_mm} mm per '
                                       f'{self.cmd_period_s} s exceeds '

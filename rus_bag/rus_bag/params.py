@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 
 COMPRESSIONS = ('zstd', 'lz4', 'none')
 # The recorder's preset for a Sonologger session (also in config/bag_recorder.yaml).
@@ -45,7 +45,8 @@ class RecorderParams:
                                     maximum=10.0, read_only=True)
     chunk_size_mb: float = param(4.0, 'A chunk is also written at this size', unit='MB',
                                  minimum=0.01, maximum=512.0, read_only=True)
-    compression: str = param('zstd', 'Chunk compression: zstd, lz4 or none', read_only=True)
+    compression: str = param('zstd', 'Chunk compression: zstd, lz4 or none', read_only=True,
+                             choices=COMPRESSIONS)
     fsync: bool = param(True, 'fsync every chunk (survives power loss, not only a crash)',
                         read_only=True)
     discovery_period_s: float = param(1.0, 'How often the graph is polled for new topics and '
@@ -58,9 +59,6 @@ class RecorderParams:
 
     def __post_init__(self) -> None:
         validate(self)
-        if self.compression not in COMPRESSIONS:
-            raise ParameterValueError('compression', f'{self.compression!r} is not one of '
-                                                     f'{", ".join(COMPRESSIONS)}')
 
 
 @dataclass(frozen=True)

@@ -1,17 +1,14 @@
-"""Parameter schemas: one frozen dataclass per node, declared on the node and validated first.
+"""Declaring a parameter schema (:mod:`rus_common.schema`) on a node.
 
-A schema field is made with :func:`param`, which records the description, unit, range and whether
-the parameter is read-only. :func:`declare` declares every field on a node with a matching
-``ParameterDescriptor``, reads the values (defaults overridden by ``--params-file`` / ``-p``),
-and builds the dataclass, whose ``__post_init__`` may add cross-field checks. Any problem is a
-:class:`ConfigError` naming the parameter, raised before the core sees a value; node mains turn it
-into a fatal log line and a non-zero exit.
+:func:`declare` declares every field on a node with a matching ``ParameterDescriptor``, reads the
+values (defaults overridden by ``--params-file`` / ``-p``) and builds the dataclass. Any problem is
+a :class:`ConfigError` naming the parameter, raised before the core sees a value; node mains turn it
+into a fatal log line and a non-zero exit. :func:`on_update` validates run-time changes.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -23,54 +20,14 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 
+from rus_common.schema import ConfigError, ParameterValueError, allowed_values
+
+__all__ = ['ConfigError', 'ParameterValueError', 'declare', 'on_update']
+
 T = TypeVar('T')
 
 # Declared by rclpy itself on every node.
 _BUILTIN_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
-
-
-class ParameterValueError(ValueError):
-    """A parameter value violates its schema. ``name`` is the parameter's name."""
-
-    def __init__(self, name: str, message: str) -> None:
-        self.name = name
-        super().__init__(f"parameter '{name}': {message}")
-
-
-class ConfigError(RuntimeError):
-    """Start-up configuration is invalid; the message names the parameter."""
-
-
-def param(default: Any, description: str, *, unit: str = '', minimum: float | None = None,
-          maximum: float | None = None, read_only: bool = False) -> Any:
-    """A schema field. ``minimum``/``maximum`` are inclusive and checked by :func:`validate`."""
-    return dataclasses.field(default=default, metadata={
-        'description': description, 'unit': unit, 'minimum': minimum, 'maximum': maximum,
-        'read_only': read_only})
-
-
-def validate(instance: Any) -> None:
-    """Check every field against its type and range; call from ``__post_init__``."""
-    for f in dataclasses.fields(instance):
-        value = getattr(instance, f.name)
-        kind = type(f.default)
-        if kind is float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterValueError(f.name, f'expected a number, got {value!r}')
-            if not math.isfinite(value):
-                raise ParameterValueError(f.name, f'must be finite, got {value!r}')
-        elif kind is bool and not isinstance(value, bool):
-            raise ParameterValueError(f.name, f'expected true/false, got {value!r}')
-        elif kind is int and (isinstance(value, bool) or not isinstance(value, int)):
-            raise ParameterValueError(f.name, f'expected an integer, got {value!r}')
-        elif kind is str and not isinstance(value, str):
-            raise ParameterValueError(f.name, f'expected a string, got {value!r}')
-        lo, hi = f.metadata.get('minimum'), f.metadata.get('maximum')
-        unit = f" {f.metadata['unit']}" if f.metadata.get('unit') else ''
-        if lo is not None and value < lo:
-            raise ParameterValueError(f.name, f'{value}{unit} is below the limit {lo}{unit}')
-        if hi is not None and value > hi:
-            raise ParameterValueError(f.name, f'{value}{unit} exceeds the limit {hi}{unit}')
 
 
 def _as_schema_type(template: Any, value: Any) -> Any:
@@ -96,6 +53,9 @@ def _descriptor(f: dataclasses.Field) -> ParameterDescriptor:
     lo, hi = meta.get('minimum'), meta.get('maximum')
     bounds = [f'>= {lo}'] if lo is not None else []
     bounds += [f'<= {hi}'] if hi is not None else []
+    allowed = allowed_values(f)
+    if allowed is not None:
+        bounds.append('one of ' + ', '.join(map(str, allowed)))
     if bounds:
         desc.additional_constraints = ' and '.join(bounds) + unit
     if lo is not None and hi is not None:

@@ -8,7 +8,8 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 
-from rus_common.params import ConfigError, ParameterValueError, declare, on_update, param, validate
+from rus_common.params import ConfigError, ParameterValueError, declare, on_update
+from rus_common.schema import param, validate
 
 
 @dataclass(frozen=True)

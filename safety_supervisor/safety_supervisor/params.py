@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 
 HARD_WARN_FORCE_N = 4.5
 HARD_RETREAT_FORCE_N = 5.0

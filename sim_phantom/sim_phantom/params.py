@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 from sim_phantom.world import SCENES
 
 

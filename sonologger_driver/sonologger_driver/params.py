@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 from sonologger_driver.board_emulator import PROFILES
 from sonologger_driver.frame_sources import FRAME_SOURCES, LAYOUTS
 from sonologger_driver.transports import TRANSPORTS
@@ -16,7 +16,8 @@ FRAME_SOURCE_NONE = 'none'
 @dataclass(frozen=True)
 class SonologgerParams:
     transport: str = param('serial', "IMU link: 'serial' (a device path) or 'pty_emulator' (an "
-                           'in-process board emulator on a pty)', read_only=True)
+                           'in-process board emulator on a pty)', read_only=True,
+                           choices=lambda: sorted(TRANSPORTS))
     device: str = param('/dev/ttyUSB0', "Serial device of the IMU board (transport 'serial'); "
                         'a /dev/serial/by-id/ link survives replugging best', read_only=True)
     baudrate: int = param(115200, 'Serial line rate (a USB CDC board ignores it); 200 Hz x 23 '
@@ -57,7 +58,8 @@ class SonologgerParams:
                                   'change of link state)', unit='Hz', minimum=0.1, maximum=50.0,
                                   read_only=True)
     frame_source: str = param(FRAME_SOURCE_NONE, "Ultrasound frames: 'none', 'opencv_device', "
-                              "'video_file', 'image_folder' or 'sim'", read_only=True)
+                              "'video_file', 'image_folder' or 'sim'", read_only=True,
+                              choices=lambda: [FRAME_SOURCE_NONE, *sorted(FRAME_SOURCES)])
     frame_source_uri: str = param('', 'Device index or path, file, folder, or for sim '
                                   "'seed=N'", read_only=True)
     frame_rate_hz: float = param(10.0, 'Publication rate of file, folder and sim frames (a '
@@ -67,22 +69,16 @@ class SonologgerParams:
                              read_only=True)
     layout: str = param('polar', "What the source gives: 'polar' (rows = samples along the "
                         "beam, columns = beams from the probe's -x side) or 'sector'",
-                        read_only=True)
+                        read_only=True, choices=LAYOUTS)
     image_frame_id: str = param('probe', 'frame_id of us/image_raw', read_only=True)
     emulator_profile: str = param('rock', "pty_emulator motion: 'static', 'rock' (about board "
-                                  "y) or 'spin' (about board z)", read_only=True)
+                                  "y) or 'spin' (about board z)", read_only=True,
+                                  choices=PROFILES)
     emulator_seed: int = param(0, 'pty_emulator noise seed', minimum=0, maximum=2 ** 31 - 1,
                                read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)
-        choices = {'transport': sorted(TRANSPORTS),
-                   'frame_source': [FRAME_SOURCE_NONE, *sorted(FRAME_SOURCES)],
-                   'layout': list(LAYOUTS), 'emulator_profile': list(PROFILES)}
-        for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                raise ParameterValueError(name, f"'{getattr(self, name)}' is not one of "
-                                          f'{", ".join(allowed)}')
         if self.transport == 'serial' and not self.device:
             raise ParameterValueError('device', "must name a serial device for transport 'serial'")
         if self.reconnect_max_s < self.reconnect_min_s:

@@ -19,7 +19,8 @@ from rclpy.node import Node
 
 from rus_common import qos
 from rus_common.node_main import main_for
-from rus_common.params import ParameterValueError, declare, param, validate
+from rus_common.params import declare
+from rus_common.schema import ParameterValueError, param, validate
 from rus_interfaces.msg import ForceState, ImageFeatures
 from us_perception.fstar import SAFE_MAX_N, SAFE_MIN_N, FStarParams, FStarSearch, write_report
 

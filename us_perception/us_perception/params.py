@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rus_common.params import ParameterValueError, param, validate
+from rus_common.schema import ParameterValueError, param, validate
 from us_perception.coupling import CouplingParams
 from us_perception.features import GateParams
 from us_perception.geometry import SectorGeometry
@@ -18,7 +18,8 @@ _G, _C, _P = SectorGeometry(), CouplingParams(), GateParams()
 @dataclass(frozen=True)
 class PerceptionParams:
     layout: str = param('polar', "What us/image_raw carries: 'polar' (rows = samples, columns = "
-                        "beams) or 'sector' (the scanner's own scan conversion)", read_only=True)
+                        "beams) or 'sector' (the scanner's own scan conversion)", read_only=True,
+                        choices=LAYOUTS)
     probe_radius_m: float = param(_G.radius_m, 'Convex array radius', unit='m', minimum=0.001,
                                   maximum=1.0, read_only=True)
     probe_fov_deg: float = param(_G.fov_deg, 'Sector opening angle', unit='deg', minimum=1.0,
@@ -34,7 +35,7 @@ class PerceptionParams:
     sector_height_px: int = param(_G.height_px, 'Sector image height (the model input height)',
                                   minimum=16, maximum=4096, read_only=True)
     segmenter: str = param('onnx', f"Segmentation backend: {', '.join(sorted(REGISTRY))}",
-                           read_only=True)
+                           read_only=True, choices=REGISTRY)
     model_path: str = param('', 'Model file of the onnx/torch backend; empty = the committed '
                             'us_perception/models/unet_bladder.{onnx,pt}', read_only=True)
     threads: int = param(1, 'CPU threads of the segmentation backend', minimum=1, maximum=64,
@@ -74,12 +75,6 @@ class PerceptionParams:
 
     def __post_init__(self) -> None:
         validate(self)
-        if self.layout not in LAYOUTS:
-            raise ParameterValueError('layout', f'must be one of {", ".join(LAYOUTS)}, got '
-                                      f'{self.layout!r}')
-        if self.segmenter not in REGISTRY:
-            raise ParameterValueError('segmenter', f'must be one of '
-                                      f'{", ".join(sorted(REGISTRY))}, got {self.segmenter!r}')
         for name, value in (('sector_width_px', self.sector_width_px),
                             ('sector_height_px', self.sector_height_px)):
             if value % 32 and self.segmenter != 'classical':
