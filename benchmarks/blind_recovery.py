@@ -43,7 +43,7 @@ def corpus_dir(scenario: str, seed: int | None) -> Path:
 
 def ensure_corpus(scenario: str, sessions: int, workers: int, generate: bool,
                   seed: int | None) -> Path:
-    from sim_phantom.demos import generate_corpus, load_scenario
+    from sim_datasets.demos import generate_corpus, load_scenario
 
     cfg = load_scenario(scenario, sessions=sessions, seed=seed)
     out = corpus_dir(scenario, None if seed is None or seed == load_scenario(scenario).seed
@@ -68,8 +68,8 @@ def ensure_corpus(scenario: str, sessions: int, workers: int, generate: bool,
 def score(scenario: str, corpus: Path, workers: int) -> dict:
     from dataset_tools.pipeline import AnalysisConfig, analyze
     from dataset_tools.stats import dead_band_posterior
-    from sim_phantom.demos import stats as truth_stats
-    from sim_phantom.demos.params import AXES
+    from sim_datasets.demos import stats as truth_stats
+    from sim_datasets.demos.params import AXES
 
     t0 = time.monotonic()
     res = analyze(corpus, None, AnalysisConfig(backend='onnx', workers=workers, progress=False))

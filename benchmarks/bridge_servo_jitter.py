@@ -3,7 +3,7 @@
 
     .venv/bin/python benchmarks/bridge_servo_jitter.py [--seconds 5] [--periods 8 2 1] [--json P]
 
-Three processes per run: the FR5 emulator (``sim_phantom.fr5_emulator``, own clock, ephemeral
+Three processes per run: the FR5 emulator (``fr5_emulator``, own clock, ephemeral
 ports; this file re-run with ``--emulator-child``), the bridge (the ``fr5_bridge`` console script
 with ``config/fr5_bridge.yaml`` and the emulator's ports), and this process, which publishes
 ``safety/cmd_twist`` at 125 Hz (a slow +-0.5 mm/s oscillation along z) and subscribes to
@@ -81,9 +81,9 @@ def deadline_loop(period_s: float, seconds: float, body) -> list[int]:
 # ----------------------------------------------------------------------------- emulator child
 def emulator_child(state_period_ms: int) -> None:
     """Run the emulator; print its ports; on stdin 'mark' / 'dump' report what it saw."""
-    from sim_phantom.fr5_emulator.arm import KinematicArm
-    from sim_phantom.fr5_emulator.controller import Fr5Controller
-    from sim_phantom.fr5_emulator.server import Fr5Emulator
+    from fr5_emulator.arm import KinematicArm
+    from fr5_emulator.controller import Fr5Controller
+    from fr5_emulator.server import Fr5Emulator
 
     arm = KinematicArm()
     ctrl = Fr5Controller(arm, state_period_ms=state_period_ms)

@@ -39,8 +39,8 @@ from sensor_msgs.msg import Image  # noqa: E402
 
 from rus_common import qos  # noqa: E402
 from rus_interfaces.msg import ImageFeatures  # noqa: E402
+from sim_datasets.perception import scenes  # noqa: E402
 from us_perception.node import mono8  # noqa: E402
-from us_perception.training import scenes  # noqa: E402
 
 
 def frames(n: int) -> list[np.ndarray]:

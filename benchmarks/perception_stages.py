@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
+from sim_datasets.perception import scenes
 from us_perception.geometry import ScanConverter
 from us_perception.pipeline import PerceptionPipeline, PipelineConfig
 from us_perception.segmenters import make_segmenter
-from us_perception.training import scenes
 
 STAGES = ('convert_s', 'coupling_s', 'segment_s', 'features_s')
 

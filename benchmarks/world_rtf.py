@@ -16,8 +16,8 @@ import time
 
 import mujoco
 
-from sim_phantom.fr5_emulator.controller import Fr5Controller
-from sim_phantom.fr5_emulator.server import Fr5Emulator
+from fr5_emulator.controller import Fr5Controller
+from fr5_emulator.server import Fr5Emulator
 from sim_phantom.world import DT_S, World, WorldConfig, load_model
 
 

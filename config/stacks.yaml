@@ -9,7 +9,7 @@ nodes:
   safety_ramp_demo: {package: safety_supervisor, executable: safety_ramp_demo, params: false}
   phantom_sim: {package: sim_phantom, executable: phantom_sim}
   fr5_bridge: {package: fr5_bridge, executable: fr5_bridge}
-  force_console: {package: sim_phantom, executable: force_console, params: false}
+  force_console: {package: experiments, executable: force_console, params: false}
   # The same simulator on the bladder phantom (config/phantom_sim_bladder.yaml).
   phantom_sim_bladder: {package: sim_phantom, executable: phantom_sim}
   us_perception: {package: us_perception, executable: us_perception}

@@ -9,19 +9,20 @@
   <maintainer email="maintainers@rus-stack.invalid">RUS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>rus_interfaces</exec_depend>
   <exec_depend>rus_bag</exec_depend>
-  <exec_depend>us_perception</exec_depend>
   <exec_depend>sonologger_driver</exec_depend>
+  <exec_depend>us_perception</exec_depend>
+  <exec_depend>python3-imufusion-pip</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- tqdm, matplotlib: pip (requirements.in) -->
 
+  <test_depend>rclpy</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>sim_datasets</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>sim_phantom</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -10,11 +10,11 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rus_interfaces</exec_depend>
   <exec_depend>rus_common</exec_depend>
+  <exec_depend>rus_interfaces</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

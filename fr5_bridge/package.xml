@@ -13,11 +13,14 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <exec_depend>rus_interfaces</exec_depend>
   <exec_depend>rus_common</exec_depend>
+  <exec_depend>rus_interfaces</exec_depend>
 
+  <test_depend>fr5_emulator</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-numpy</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>sim_phantom</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -10,20 +10,22 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rus_common</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-hypothesis</test_depend>
-  <!-- The compatibility tests also read bags with the mcap, mcap-ros2-support and rosbags
-       readers (PyPI; pinned in requirements.in). -->
-  <test_depend>std_msgs</test_depend>
-  <test_depend>sensor_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>std_msgs</test_depend>
   <test_depend>rus_interfaces</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-mcap-pip</test_depend>
+  <test_depend>python3-mcap-ros2-support-pip</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

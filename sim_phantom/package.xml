@@ -10,14 +10,15 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
-  <exec_depend>rus_interfaces</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>fr5_emulator</exec_depend>
   <exec_depend>rus_common</exec_depend>
+  <exec_depend>rus_interfaces</exec_depend>
+  <exec_depend>sonologger_driver</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- mujoco, pin (Pinocchio), scipy, matplotlib: pip (requirements.in) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -30,17 +30,16 @@ setup(
     zip_safe=False,
     maintainer='RUS stack maintainers',
     maintainer_email='maintainers@rus-stack.invalid',
-    description='MuJoCo FR5 + probe + phantoms, the FR5 controller emulator and the experiments.',
+    description='MuJoCo FR5 + probe + phantoms, the B-mode synthesizer and the phantom_sim node.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'fr5_emulator = sim_phantom.fr5_emulator.main:main',
             'phantom_sim = sim_phantom.node:main',
-            'force_console = sim_phantom.console:main',
-            'force_experiments = sim_phantom.experiments.force_bench:main',
-            'demo_generator = sim_phantom.demos.cli:main',
-            'teleop_imu_recording = sim_phantom.teleop_recording:main',
+        ],
+        # The simulated probe as a frame source of the Sonologger driver.
+        'sonologger_driver.frame_sources': [
+            'sim = sim_phantom.ultrasound.frame_source:SimSource',
         ],
     },
 )

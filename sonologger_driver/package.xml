@@ -12,17 +12,16 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rus_common</exec_depend>
+  <exec_depend>python3-imufusion-pip</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-serial</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
-  <!-- imufusion (x-io Fusion) has no rosdep key; it comes from PyPI (requirements.in). -->
+  <exec_depend>python3-serial</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>sim_phantom</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -21,9 +21,9 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Image
 
+from experiments.live import free_port_overrides
 from rus_common import qos
 from rus_interfaces.msg import ImageFeatures
-from sim_phantom.experiments.live import free_port_overrides
 from us_perception.features import FeatureExtractor, GateParams
 from us_perception.geometry import ScanConverter
 

@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CONTROL_PACKAGES = ('safety_supervisor', 'force_admittance', 'fr5_bridge', 'us_perception')
 # Training renders its frames with the simulator: that is its data, not a shortcut at run time.
-OFFLINE = ('us_perception/us_perception/training',)
+OFFLINE = ('sim_datasets/sim_datasets/perception',)
 FORBIDDEN = re.compile(r"""['"]/?sim/|SimTruth|sim_phantom""")
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from sim_phantom.experiments.live import free_port_overrides
+from experiments.live import free_port_overrides
 
 pytestmark = pytest.mark.graph
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,7 +51,7 @@ def read_csv(path: Path) -> list[dict]:
 def test_force_experiments_short(tmp_path):
     out = tmp_path / 'results'
     t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, '-m', 'sim_phantom.experiments.force_bench', 'table1',
+    proc = subprocess.run([sys.executable, '-m', 'experiments.force_bench', 'table1',
                            'syringe', 'safety', '--short', '--out', str(out)],
                           capture_output=True, text=True, timeout=900, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr[-4000:]

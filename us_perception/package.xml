@@ -10,18 +10,20 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>rus_interfaces</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rus_common</exec_depend>
+  <exec_depend>rus_interfaces</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-onnxruntime-pip</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
-  <!-- onnxruntime (inference), torch (training and the torch backend): pip (requirements.in).
-       Training renders its frames with sim_phantom's synthesizer (test and training only). -->
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-torch</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
+  <test_depend>sim_datasets</test_depend>
   <test_depend>sim_phantom</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -25,8 +25,6 @@ setup(
     entry_points={
         'console_scripts': [
             'us_perception = us_perception.node:main',
-            'us_perception_train = us_perception.training.train:main',
-            'us_perception_eval = us_perception.training.evaluate:main',
             'fstar_search = us_perception.fstar_node:main',
         ],
     },

@@ -1,6 +1,6 @@
 """A demonstration corpus on disk and one pass over a session bag.
 
-Corpus layout (the contract with ``sim_phantom.demos`` and a real Sonologger export)::
+Corpus layout (the contract with ``sim_datasets.demos`` and a real Sonologger export)::
 
     mount.yaml            R_PS: the once-per-mount sensor -> probe rotation, 3x3 row-major
     sessions/<id>/        one rosbag2-style bag per session (metadata.yaml + .mcap)

@@ -3,7 +3,7 @@
 Input: one teleoperated session bag with the robot's ``fr5/tcp_pose`` (the controller's FK of
 its joints: the reference) and the probe IMU's ``sonologger/imu`` (raw gyro and accelerometer and
 the driver's 6-axis orientation) and ``sonologger/mag``. The same code scores a simulated session
-(``sim_phantom.teleop_recording``) and a real one.
+(``sim_datasets.teleop_recording``) and a real one.
 
 Steps and definitions:
 
@@ -45,9 +45,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import shutil
 import sys
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,7 +66,7 @@ PAPER = {
 TOPIC_TCP = '/fr5/tcp_pose'
 TOPIC_IMU = '/sonologger/imu'
 TOPIC_MAG = '/sonologger/mag'
-# The IMU's origin in the probe frame from the shell's CAD (sim_phantom.teleop_recording uses the
+# The IMU's origin in the probe frame from the shell's CAD (sim_datasets.teleop_recording uses the
 # same nominal value; its simulated shell adds a build error).
 SENSOR_OFFSET_CAD_M = (0.0, 0.035, -0.110)
 
@@ -679,7 +677,7 @@ def markdown(r: ValidationResult, command: str) -> str:
 
 
 SIM_NOTE = (
-    'Where the simulated numbers come from (sim_phantom/teleop_recording.py): the FR5 jogs the '
+    'Where the simulated numbers come from (sim_datasets/teleop_recording.py): the FR5 jogs the '
     'probe in its tool frame (15 minimum-jerk moves with pauses, solved by the FR5 IK); the real '
     'arm has 0.05° encoder zero offsets; the IMU (BNO085 residuals after its on-chip '
     'calibration: gyro offset 1e-4 rad/s, noise 0.0025 rad/s, accelerometer offset 0.03 m/s², '
@@ -745,43 +743,29 @@ def _figure(r: ValidationResult, path: Path) -> None:
     plt.close(fig)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """``imu_validation [--recording BAG] [--out results/] [--seed S] [--duration-s D]``."""
-    ap = argparse.ArgumentParser(prog='imu_validation', description=__doc__.split('\n')[0])
-    ap.add_argument('--recording', type=Path, default=None,
-                    help='session bag; default: simulate one (teleop_imu_recording)')
-    ap.add_argument('--out', type=Path, default=Path('results'))
-    ap.add_argument('--seed', type=int, default=0, help='seed of the simulated recording')
-    ap.add_argument('--duration-s', type=float, default=None,
-                    help='simulated recording length (default: the 84 s script)')
-    ap.add_argument('--no-distortion', action='store_true',
-                    help="simulate without the steel arm's magnetic field (the control case)")
-    ap.add_argument('--keep-recording', type=Path, default=None,
-                    help='where to keep the simulated bag (replaced); default: a temporary one')
-    args = ap.parse_args(argv)
-    bag = args.recording
-    command = 'imu_validation' + ('' if args.seed == 0 else f' --seed {args.seed}') + (
-        '' if args.duration_s is None else f' --duration-s {args.duration_s:g}') + (
-        ' --no-distortion' if args.no_distortion else '')
-    with tempfile.TemporaryDirectory(prefix='imu_validation_') as tmp:
-        if bag is None:
-            from sim_phantom import teleop_recording as tr
-            bag = args.keep_recording or Path(tmp) / 'recording'
-            if bag.exists():
-                shutil.rmtree(bag)
-            tr.write_bag(tr.build_recording(tr.config_for(args.seed, args.duration_s,
-                                                          distortion=not args.no_distortion)), bag)
-        else:
-            command = f'imu_validation --recording {bag}'
-        try:
-            result = validate(load_session(bag))
-        except ValueError as exc:
-            print(f'imu_validation: {exc}', file=sys.stderr)
-            return 1
-    for p in write_results(result, args.out, command):
+def report(bag: Path, out: Path, command: str) -> int:
+    """Validate the session bag ``bag`` and write Table II to ``out``; ``command`` is recorded
+    as the command that regenerates it. Returns the exit status."""
+    try:
+        result = validate(load_session(bag))
+    except ValueError as exc:
+        print(f'imu_validation: {exc}', file=sys.stderr)
+        return 1
+    for p in write_results(result, out, command):
         print(p)
     print(markdown(result, command))
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``imu_validation --recording BAG [--out results/]``; a simulated recording is made and
+    validated by ``imu_validation_sim`` (sim_datasets)."""
+    ap = argparse.ArgumentParser(prog='imu_validation', description=__doc__.split('\n')[0])
+    ap.add_argument('--recording', type=Path, required=True,
+                    help='session bag (a simulated one: imu_validation_sim)')
+    ap.add_argument('--out', type=Path, default=Path('results'))
+    args = ap.parse_args(argv)
+    return report(args.recording, args.out, f'imu_validation --recording {args.recording}')
 
 
 if __name__ == '__main__':

@@ -38,7 +38,7 @@ velocity rising as a raised cosine over a fraction r of the move, constant, then
 symmetrically (r = 0.5 is a bell close to minimum jerk), with onset, duration, r, amplitude and
 offset free. Accepted moves last ``min_move_s`` .. ``max_move_s`` (0.15 .. 8.0 s).
 
-**Chunks** (the rule of ``sim_phantom.demos``): 1.6 s (``chunk_s``) windows at a 0.4 s
+**Chunks** (the rule of ``sim_datasets.demos``): 1.6 s (``chunk_s``) windows at a 0.4 s
 (``chunk_stride_s``) stride over the fitted extent [onset, offset] of an accepted move of
 duration d: chunk j covers [onset + j stride, min(onset + j stride + chunk_s, offset)], and there
 are 1 + ceil(max(0, d - chunk_s) / stride) of them (a move <= 1.6 s is one chunk; the last window

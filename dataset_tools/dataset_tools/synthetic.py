@@ -1,6 +1,6 @@
 """A small, fast synthetic demonstration corpus in the corpus format (for tests and benchmarks).
 
-This is *not* the project's demonstration generator (``sim_phantom.demos``, which renders frames
+This is *not* the project's demonstration generator (``sim_datasets.demos``, which renders frames
 with the B-mode synthesizer): it is a cheap stand-in with the same layout and a known ground
 truth, so the pipeline's unit tests do not depend on the simulator. Layout::
 

@@ -1,10 +1,10 @@
-"""Blind recovery on corpora from the real demonstration generator (sim_phantom.demos), for three
+"""Blind recovery on corpora from the real demonstration generator (sim_datasets.demos), for three
 ground truths: the paper's (theta_y, sign -1, dead band 0.03, 200 ms), a flipped operator
 (theta_y, +1, 0.05, 120 ms) and a yaw operator (theta_z, -1, 0.02, 250 ms).
 
 The analysis reads only the bags and mount.yaml; the truth (truth/*.json, the scenario) is read
 here, for scoring. rho is compared with the generator's per-chunk, gate-valid truth rho
-(``sim_phantom.demos.stats.spearman(per='chunk', require_valid=True)``), the definition of the
+(``sim_datasets.demos.stats.spearman(per='chunk', require_valid=True)``), the definition of the
 paper's n = 3,920-chunk rho. 30 sessions per scenario: latency and rho have margins of several
 times their spread there; the dead band does not (its SD at 30 sessions is ~0.009 even on the
 generator's true labels), so it is held to +-0.025 here and to +-0.01 on the full-size corpus
@@ -18,8 +18,8 @@ from pathlib import Path
 import pytest
 
 from dataset_tools.pipeline import AnalysisConfig, analyze
-from sim_phantom.demos import generate_corpus, load_scenario
-from sim_phantom.demos import stats as truth_stats
+from sim_datasets.demos import generate_corpus, load_scenario
+from sim_datasets.demos import stats as truth_stats
 
 AXES = ('theta_x', 'theta_y', 'theta_z')
 SCENARIOS = ('demo_paper', 'demo_flipped', 'demo_yaw')

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -109,7 +107,7 @@ def _session(rec) -> iv.Session:
 
 @pytest.fixture(scope='module')
 def results():
-    from sim_phantom import teleop_recording as tr
+    from sim_datasets import teleop_recording as tr
     out = {}
     for name, distortion in (('arm', True), ('free', False)):
         rec = tr.build_recording(tr.config_for(0, 20.0, distortion=distortion))
@@ -140,22 +138,3 @@ def test_translation_error_grows_with_integration_time(results):
     assert np.all(np.diff(tr_.median_mm) > 0.0)
     assert tr_.median_mm[-1] > 5.0 * tr_.median_mm[0]
     assert results['arm'].zupt.errors_mm.size >= 5
-
-
-def test_cli_simulates_a_short_recording_and_writes_the_table(tmp_path, capsys):
-    out = tmp_path / 'results'
-    bag = tmp_path / 'bag'
-    assert iv.main(['--out', str(out), '--duration-s', '20', '--keep-recording', str(bag)]) == 0
-    for ext in ('md', 'csv', 'png'):
-        assert (out / f'table2_imu_validation.{ext}').stat().st_size > 0
-    md = (out / 'table2_imu_validation.md').read_text()
-    assert 'Six-axis fusion, no magnetometer' in md and '(2.52° / 3.61°)' in md
-    rows = list(csv.DictReader((out / 'table2_imu_validation.csv').open()))
-    six = {r['configuration']: r for r in rows if r['quantity'] == 'six-axis'}
-    assert float(six['RMS']['paper']) == 2.52
-    assert float(six['RMS']['simulated']) < 2.0
-    # The kept bag scores the same through --recording.
-    assert iv.main(['--recording', str(bag), '--out', str(tmp_path / 'again')]) == 0
-    again = list(csv.DictReader((tmp_path / 'again' / 'table2_imu_validation.csv').open()))
-    assert [r['simulated'] for r in again] == [r['simulated'] for r in rows]
-    capsys.readouterr()

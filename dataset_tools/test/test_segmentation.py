@@ -70,6 +70,6 @@ def test_chunk_rule_is_the_generators():
     """The analysis counts chunks by the generator's rule (written twice: the analysis may not
     import the simulator)."""
     from dataset_tools.segmentation import n_chunks_for
-    from sim_phantom.demos import n_chunks
+    from sim_datasets.demos import n_chunks
     for ms in sorted({*range(150, 8001, 7), 1600, 1601, 2000, 2001, 2400, 3200, 3201}):
         assert n_chunks_for(ms / 1e3) == n_chunks(ms * 1_000_000), ms

@@ -11,9 +11,9 @@ import pytest
 
 from fr5_bridge.client import RpcCallError, RpcClient, RpcFault, RpcLinkError, RpcTimeout
 
-server = pytest.importorskip('sim_phantom.fr5_emulator.server')
-from sim_phantom.fr5_emulator.arm import KinematicArm  # noqa: E402
-from sim_phantom.fr5_emulator.controller import Fr5Controller  # noqa: E402
+server = pytest.importorskip('fr5_emulator.server')
+from fr5_emulator.arm import KinematicArm  # noqa: E402
+from fr5_emulator.controller import Fr5Controller  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -19,10 +19,10 @@ from fr5_bridge.node import HELD_ESTOP, Fr5BridgeNode
 from rus_common import qos
 from rus_interfaces.msg import RobotStatus
 
-emulator = pytest.importorskip('sim_phantom.fr5_emulator.server')
-from sim_phantom.fr5_emulator.arm import KinematicArm  # noqa: E402
-from sim_phantom.fr5_emulator.controller import Fr5Controller  # noqa: E402
-from sim_phantom.fr5_emulator.kinematics import HOME_DEG  # noqa: E402
+emulator = pytest.importorskip('fr5_emulator.server')
+from fr5_emulator.arm import KinematicArm  # noqa: E402
+from fr5_emulator.controller import Fr5Controller  # noqa: E402
+from fr5_emulator.kinematics import HOME_DEG  # noqa: E402
 
 ACTIVATION = ['GetControllerIP', 'GetSoftwareVersion', 'ResetAllError', 'Mode', 'RobotEnable',
               'SetToolCoord', 'FT_SetRCS', 'SetRobotRealtimeStateSamplePeriod', 'StopMotion',

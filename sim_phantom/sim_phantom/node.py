@@ -19,12 +19,12 @@ import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Image
 
+from fr5_emulator.controller import Fr5Controller
+from fr5_emulator.server import Fr5Emulator
 from rus_common import qos
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from rus_interfaces.msg import SimTruth, SyringeCommand
-from sim_phantom.fr5_emulator.controller import Fr5Controller
-from sim_phantom.fr5_emulator.server import Fr5Emulator
 from sim_phantom.params import PhantomSimParams
 from sim_phantom.realtime import RealtimeRunner
 from sim_phantom.syringe import SyringeError, SyringeSchedule

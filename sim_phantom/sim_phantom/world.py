@@ -35,6 +35,9 @@ class WorldError(ValueError):
     """Unknown scene or invalid world configuration."""
 
 
+LUMEN_ASPECT = (1.3, 1.0, 0.9)   # the phantom lumen's radii ratios x : y : z
+
+
 @dataclass(frozen=True)
 class PhantomMechanics:
     """Lumped mechanics of the phantom on its slide joint (SI units)."""
@@ -46,7 +49,7 @@ class PhantomMechanics:
     lift_m_per_ml: float        # surface lift per mL in the syringe line
     reference_ml: float         # line volume at which the surface is at its model position
     lumen_geom: str = ''        # ellipsoid imaged as the lumen ('' = none)
-    lumen_aspect: tuple[float, float, float] = (1.3, 1.0, 0.9)   # radii ratios x : y : z
+    lumen_aspect: tuple[float, float, float] = LUMEN_ASPECT
 
 
 @dataclass(frozen=True)
@@ -138,7 +141,7 @@ class World:
         ft_T_flange[:3, 3] = self._site_in_flange(self._ft_site)
         self._ft_T_flange = ft_T_flange
 
-    # --- ArmBackend protocol (sim_phantom.fr5_emulator.arm) -------------------------------------
+    # --- ArmBackend protocol (fr5_emulator.arm) -------------------------------------
     def joint_positions_deg(self) -> np.ndarray:
         return np.degrees(self.data.qpos[self._arm_qadr])
 

@@ -10,9 +10,8 @@ mapped to). Colour input is converted to grey, 16-bit input keeps its high byte.
   restarts it at the end.
 - ``image_folder``: the sorted ``*.png`` / ``*.jpg`` / ``*.jpeg`` files of a folder, paced by the
   node; ``loop`` restarts at the first.
-- ``sim``: the project's B-mode synthesizer (``sim_phantom.ultrasound``) rendering a fixed
-  probe-on-phantom scene (the probe pressing 3 N on a flat phantom, a lumen 6 cm deep), polar
-  layout; ``uri`` may name the seed (``'seed=3'``).
+- ``sim``: registered by the simulator package (``sim_phantom.ultrasound.frame_source``) through
+  the ``sonologger_driver.frame_sources`` entry-point group; the driver does not import it.
 
 ``layout`` says what the source gives: ``polar`` (rows = samples along the beam from the face,
 columns = beams from the probe's -x side, as ``sim_phantom`` publishes) or ``sector`` (a
@@ -32,6 +31,8 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+
+from rus_common.registry import Registry
 
 LAYOUTS = ('polar', 'sector')
 IMAGE_SUFFIXES = ('.png', '.jpg', '.jpeg')
@@ -127,25 +128,15 @@ class FrameSource:
         return frame
 
 
-FRAME_SOURCES: dict[str, type[FrameSource]] = {}
-
-
-def register_source(name: str) -> Callable[[type], type]:
-    def deco(cls: type) -> type:
-        cls.name = name
-        FRAME_SOURCES[name] = cls
-        return cls
-    return deco
+# Other packages add sources through the entry-point group 'sonologger_driver.frame_sources'
+# (the simulator's 'sim' source is one), so the driver imports none of them.
+FRAME_SOURCES: Registry[type[FrameSource]] = Registry('frame source',
+                                                      'sonologger_driver.frame_sources')
 
 
 def make_source(name: str, config: SourceConfig) -> FrameSource:
     """The source registered as ``name``; ``KeyError`` naming the known ones otherwise."""
-    try:
-        cls = FRAME_SOURCES[name]
-    except KeyError:
-        raise KeyError(f"unknown frame source '{name}' (known: {', '.join(sorted(FRAME_SOURCES))})"
-                       ) from None
-    return cls(config)
+    return FRAME_SOURCES[name](config)
 
 
 class _Capture(FrameSource):
@@ -180,7 +171,7 @@ class _Capture(FrameSource):
         return image if ok and image is not None else None
 
 
-@register_source('opencv_device')
+@FRAME_SOURCES.register('opencv_device')
 class OpenCvDeviceSource(_Capture):
     """``uri``: a device index ('0', '1') or anything ``cv2.VideoCapture`` opens. A failed grab
     is a lost device (:class:`FrameSourceError`); the node re-opens it with back-off."""
@@ -198,7 +189,7 @@ class OpenCvDeviceSource(_Capture):
         return self._frame(image)
 
 
-@register_source('video_file')
+@FRAME_SOURCES.register('video_file')
 class VideoFileSource(_Capture):
     """``uri``: a video file. At the end: back to the first frame if ``loop``, else ``None``."""
 
@@ -215,7 +206,7 @@ class VideoFileSource(_Capture):
         return None if image is None else self._frame(image)
 
 
-@register_source('image_folder')
+@FRAME_SOURCES.register('image_folder')
 class ImageFolderSource(FrameSource):
     """``uri``: a folder; its PNG/JPEG files in sorted name order."""
 
@@ -247,45 +238,3 @@ class ImageFolderSource(FrameSource):
         if image is None:
             raise FrameSourceError(f'{self.name}: cannot read {path}')
         return self._frame(image)
-
-
-@register_source('sim')
-class SimSource(FrameSource):
-    """The B-mode synthesizer on a fixed scene; polar frames (rows = samples, cols = beams)."""
-
-    layouts = ('polar',)
-    SURFACE_Z_M = 0.0
-    LUMEN_CENTRE_M = (0.0, 0.0, -0.06)
-    LUMEN_RADII_M = (0.02, 0.02, 0.015)
-    CONTACT_FORCE_N = 3.0
-
-    def __init__(self, config: SourceConfig) -> None:
-        super().__init__(config)
-        uri = config.uri.strip()
-        self.seed = 0
-        if uri:
-            key, _, value = uri.partition('=')
-            if key != 'seed' or not value.isdigit():
-                raise ValueError(f"frame source 'sim': uri must be '' or 'seed=N', got {uri!r}")
-            self.seed = int(value)
-        self._synth = None
-        self._scene = None
-
-    def open(self) -> None:
-        # Imported here only: the other sources (and a real rig) do not need the simulator.
-        from sim_phantom.ultrasound import BModeSynthesizer, ConvexProbe, UsScene
-
-        pose = np.eye(4)
-        pose[:3, :3] = np.diag([1.0, -1.0, -1.0])      # beam (probe z) pointing down into tissue
-        pose[2, 3] = self.SURFACE_Z_M
-        self._scene = UsScene(probe_T_world=pose, surface_z_m=self.SURFACE_Z_M,
-                              lumen_centre_m=np.array(self.LUMEN_CENTRE_M),
-                              lumen_radii_m=np.array(self.LUMEN_RADII_M),
-                              contact_force_n=self.CONTACT_FORCE_N)
-        self._synth = BModeSynthesizer(ConvexProbe(), seed=self.seed)
-
-    def read(self) -> Frame | None:
-        if self._synth is None:
-            raise FrameSourceError('sim: not open')
-        polar = self._synth.render(self._scene, self.frames).polar     # (beams, samples)
-        return self._frame(polar.T)                                   # rows = samples

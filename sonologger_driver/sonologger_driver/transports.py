@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from rus_common.registry import Registry
 from sonologger_driver.board_emulator import BoardEmulator, EmulatorConfig
 
 
@@ -54,28 +55,16 @@ class Transport:
         self.close()
 
 
-TRANSPORTS: dict[str, Callable[[TransportConfig], Transport]] = {}
-
-
-def register_transport(name: str) -> Callable[[type], type]:
-    def deco(cls: type) -> type:
-        cls.name = name
-        TRANSPORTS[name] = cls
-        return cls
-    return deco
+TRANSPORTS: Registry[Callable[[TransportConfig], Transport]] = Registry(
+    'transport', 'sonologger_driver.transports')
 
 
 def make_transport(name: str, config: TransportConfig) -> Transport:
     """The transport registered as ``name``; ``KeyError`` naming the known ones otherwise."""
-    try:
-        factory = TRANSPORTS[name]
-    except KeyError:
-        raise KeyError(f"unknown transport '{name}' (known: {', '.join(sorted(TRANSPORTS))})") \
-            from None
-    return factory(config)
+    return TRANSPORTS[name](config)
 
 
-@register_transport('serial')
+@TRANSPORTS.register('serial')
 class SerialTransport(Transport):
     """pyserial, 8N1, no flow control, exclusive (flock) so two readers cannot split the stream.
     Input that queued while nobody read (stale samples) is flushed at every open."""
@@ -120,7 +109,7 @@ class SerialTransport(Transport):
         return f'serial {self.device} @ {self.baudrate} baud'
 
 
-@register_transport('pty_emulator')
+@TRANSPORTS.register('pty_emulator')
 class PtyEmulatorTransport(Transport):
     """An in-process board emulator on a pty, read with :class:`SerialTransport`. ``emulator``
     is exposed for fault injection (``unplug()``, ``replug()``, ``faults``)."""

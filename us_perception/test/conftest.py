@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from sim_datasets.perception import scenes
 from us_perception.geometry import ScanConverter, SectorGeometry
-from us_perception.training import scenes
 
 
 @pytest.fixture(scope='session')

@@ -57,7 +57,7 @@ def test_masks_convert_to_binary_and_keep_their_area(converter, render, centred_
     m = converter.convert_mask(polar_mask)
     assert set(np.unique(m)) <= {0, 1}
     # The 60 mL lumen (radii 26.3 x 20.2 x 18.2 mm) cut through its centre: pi a c.
-    from us_perception.training.scenes import LUMEN_ASPECT, lumen_radii_m
+    from sim_phantom.world import LUMEN_ASPECT, lumen_radii_m
     r = lumen_radii_m(60.0, LUMEN_ASPECT)
     area_px = math.pi * r[0] * r[2] / converter.geometry.pixel_m ** 2
     assert m.sum() == pytest.approx(area_px, rel=0.04)

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sim_datasets.perception.train import dice
 from us_perception.segmenters import (
     REGISTRY,
     ModelError,
     default_model_path,
     make_segmenter,
 )
-from us_perception.training.train import dice
 
 
 def _make(converter, name, **kw):

@@ -24,6 +24,8 @@ from typing import Protocol
 import cv2
 import numpy as np
 
+from rus_common.registry import Registry
+
 MODEL_DIR = Path(__file__).resolve().parent / 'models'
 MODEL_STEM = 'unet_bladder'
 
@@ -178,18 +180,19 @@ def _classical(*, sector_mask: np.ndarray, **_) -> Segmenter:
     return ClassicalSegmenter(sector_mask)
 
 
-REGISTRY: dict[str, SegmenterFactory] = {'onnx': _onnx, 'torch': _torch,
-                                         'classical': _classical}
+REGISTRY: Registry[SegmenterFactory] = Registry('segmenter', 'us_perception.segmenters')
+REGISTRY.register('onnx')(_onnx)
+REGISTRY.register('torch')(_torch)
+REGISTRY.register('classical')(_classical)
 
 
 def make_segmenter(name: str, *, model_path: Path | str | None = None, threads: int = 1,
                    shape: tuple[int, int], sector_mask: np.ndarray) -> Segmenter:
     """The backend ``name`` for sector images of ``shape`` (H, W); ``model_path`` None or ''
     means the committed model of that backend."""
-    if name not in REGISTRY:
-        raise ValueError(f'unknown segmenter {name!r} (known: {", ".join(sorted(REGISTRY))})')
+    factory = REGISTRY[name]
     path = Path(model_path) if model_path else default_model_path(name)
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ValueError(f'threads: must be an integer >= 1, got {threads!r}')
-    return REGISTRY[name](model_path=path, threads=threads, shape=tuple(shape),
+    return factory(model_path=path, threads=threads, shape=tuple(shape),
                           sector_mask=sector_mask)

@@ -1,0 +1,277 @@
+"""The live force stack for experiments: real processes over DDS, the bridge over TCP.
+
+:class:`LiveBench` starts ``scripts/run_nodes --stack sim_force`` (phantom_sim with the FR5
+emulator, fr5_bridge, force_admittance, safety_supervisor), and runs one rclpy node in this process
+that records ``ft/wrench``, ``fr5/tcp_pose``, ``safety/state`` and ``fr5/status`` and commands what
+an experimenter would: the admittance set point and loop switch (parameter service) and the
+syringe (``sim/syringe_cmd``). It never commands the robot: only the supervisor's
+``safety/cmd_twist`` moves the arm, as in every other run.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from rus_common import qos
+from rus_interfaces.msg import RobotStatus, SafetyState, SyringeCommand
+
+ROOT = Path(__file__).resolve().parents[2]
+RUNNER = ROOT / 'scripts' / 'run_nodes'
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: SIGTERM when the experiment process dies (Linux), so a
+    killed experiment never leaves a stack running (run_nodes then stops its nodes)."""
+    if sys.platform.startswith('linux'):
+        import ctypes
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+class BenchError(RuntimeError):
+    """The live stack did not come up or did not do what an experiment needs."""
+
+
+@dataclass
+class Recording:
+    """Append-only samples; arrays on demand. Times are node-clock nanoseconds."""
+
+    force_t: list[int] = field(default_factory=list)
+    force_n: list[float] = field(default_factory=list)
+    tcp_t: list[int] = field(default_factory=list)
+    tcp_z: list[float] = field(default_factory=list)
+    safety: list[tuple[int, int, str]] = field(default_factory=list)
+
+    def arrays(self, since_ns: int = 0) -> dict[str, np.ndarray]:
+        ft, f = np.array(self.force_t, dtype=np.int64), np.array(self.force_n)
+        tt, z = np.array(self.tcp_t, dtype=np.int64), np.array(self.tcp_z)
+        a, b = ft >= since_ns, tt >= since_ns
+        return {'force_t': ft[a], 'force_n': f[a], 'tcp_t': tt[b], 'tcp_z': z[b]}
+
+
+class _Driver(Node):
+
+    def __init__(self, context: Context) -> None:
+        super().__init__('force_bench_driver', context=context)
+        self.rec = Recording()
+        self.lock = threading.Lock()
+        self.status: RobotStatus | None = None
+        self.safety: SafetyState | None = None
+        self.create_subscription(WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor())
+        self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
+        self.create_subscription(SafetyState, 'safety/state', self._on_safety,
+                                 qos.latched_state())
+        self.create_subscription(RobotStatus, 'fr5/status', self._on_status, qos.state_stream())
+        self.syringe_pub = self.create_publisher(SyringeCommand, 'sim/syringe_cmd',
+                                                 qos.state_stream())
+        self.param_client = self.create_client(SetParameters, 'force_admittance/set_parameters')
+
+    @staticmethod
+    def _ns(stamp) -> int:
+        return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        f = msg.wrench.force
+        with self.lock:
+            self.rec.force_t.append(self._ns(msg.header.stamp))
+            self.rec.force_n.append(math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z))
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        with self.lock:
+            self.rec.tcp_t.append(self._ns(msg.header.stamp))
+            self.rec.tcp_z.append(msg.pose.position.z)
+
+    def _on_safety(self, msg: SafetyState) -> None:
+        self.safety = msg
+        with self.lock:
+            self.rec.safety.append((self._ns(msg.header.stamp), msg.level, msg.reason))
+
+    def _on_status(self, msg: RobotStatus) -> None:
+        self.status = msg
+
+
+
+def free_tcp_ports(n: int) -> list[int]:
+    """``n`` distinct loopback TCP ports that are free now (so parallel runs never collide)."""
+    socks = []
+    try:
+        for _ in range(n):
+            s = socket.socket()
+            s.bind(('127.0.0.1', 0))
+            socks.append(s)
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def free_port_overrides(sim: str = 'phantom_sim', bridge: bool = True) -> list[str]:
+    """``scripts/run_nodes`` arguments that give the simulator's emulator (the stack's node
+    ``sim``) and fr5_bridge (when the stack has one) the same free TCP ports, so a run never
+    collides with a demo or another run on the machine."""
+    rpc, state, cmd = free_tcp_ports(3)
+    out = ['-p', f'{sim}:rpc_port:={rpc}', '-p', f'{sim}:state_port:={state}',
+           '-p', f'{sim}:cmd_port:={cmd}']
+    if bridge:
+        out += ['-p', f'fr5_bridge:rpc_port:={rpc}', '-p', f'fr5_bridge:state_port:={state}']
+    return out
+
+
+class LiveBench:
+    """One session: the sim_force stack with a world seed (on free ports), and the recording
+    driver."""
+
+    def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8) -> None:
+        self.seed = seed
+        self.log_dir = Path(log_dir)
+        self.args = ['--stack', 'sim_force', '-p', f'phantom_sim:seed:={seed}',
+                     '-p', f'fr5_bridge:state_period_ms:={state_period_ms}',
+                     '--log-dir', str(self.log_dir), *free_port_overrides()]
+        self.proc: subprocess.Popen | None = None
+        self.context: Context | None = None
+        self.driver: _Driver | None = None
+        self._executor: SingleThreadedExecutor | None = None
+        self._spin: threading.Thread | None = None
+
+    # --- lifecycle -------------------------------------------------------------------------------
+    def __enter__(self) -> LiveBench:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.proc = subprocess.Popen([sys.executable, str(RUNNER), *self.args],
+                                     stdin=subprocess.DEVNULL,
+                                     stdout=open(self.log_dir / 'run_nodes.out', 'w'),
+                                     stderr=subprocess.STDOUT, env=dict(os.environ),
+                                     preexec_fn=_die_with_parent)
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.driver = _Driver(self.context)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self.driver)
+        self._spin = threading.Thread(target=self._executor.spin, daemon=True)
+        self._spin.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        if self._executor is not None:
+            self._executor.shutdown(timeout_sec=1.0)
+        if self.driver is not None:
+            self.driver.destroy_node()
+        if self.context is not None:
+            rclpy.try_shutdown(context=self.context)
+
+    def _check_alive(self) -> None:
+        if self.proc is not None and self.proc.poll() is not None:
+            raise BenchError(f'the stack stopped (exit {self.proc.returncode}); logs in '
+                             f'{self.log_dir}')
+
+    def sleep(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self._check_alive()
+            time.sleep(min(0.05, max(0.0, end - time.monotonic())))
+
+    def now_ns(self) -> int:
+        return self.driver.get_clock().now().nanoseconds
+
+    # --- experimenter's actions ------------------------------------------------------------------
+    def wait_ready(self, timeout_s: float = 60.0) -> None:
+        """Until the bridge servos, wrenches flow and the supervisor is not faulted."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            self._check_alive()
+            d = self.driver
+            s, st = d.status, d.safety
+            if (st is not None and s is not None and s.servo_active
+                    and st.level in (SafetyState.OK, SafetyState.WARN) and d.rec.force_t):
+                return
+            time.sleep(0.1)
+        raise BenchError(f'stack not ready after {timeout_s:g} s (status {self.driver.status}, '
+                         f'safety {self.driver.safety}); logs in {self.log_dir}')
+
+    def set_admittance(self, *, force_target_n: float | None = None,
+                       enabled: bool | None = None, timeout_s: float = 10.0) -> None:
+        params = []
+        if force_target_n is not None:
+            params.append(Parameter(name='force_target_n', value=ParameterValue(
+                type=ParameterType.PARAMETER_DOUBLE, double_value=float(force_target_n))))
+        if enabled is not None:
+            params.append(Parameter(name='enabled', value=ParameterValue(
+                type=ParameterType.PARAMETER_BOOL, bool_value=bool(enabled))))
+        client = self.driver.param_client
+        if not client.wait_for_service(timeout_sec=timeout_s):
+            raise BenchError('force_admittance/set_parameters not available')
+        future = client.call_async(SetParameters.Request(parameters=params))
+        end = time.monotonic() + timeout_s
+        while not future.done():
+            if time.monotonic() > end:
+                raise BenchError('set_parameters timed out')
+            time.sleep(0.01)
+        for r in future.result().results:
+            if not r.successful:
+                raise BenchError(f'force_admittance refused the parameters: {r.reason}')
+
+    def syringe(self, volume_ml: float, duration_s: float) -> int:
+        """Start a syringe event now; returns its start time (node clock, ns)."""
+        msg = SyringeCommand(volume_ml=float(volume_ml), duration_s=float(duration_s))
+        t = self.now_ns()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t, 1_000_000_000)
+        self.driver.syringe_pub.publish(msg)
+        return t
+
+    def mean_force(self, window_s: float = 1.0) -> float:
+        with self.driver.lock:
+            t = np.array(self.driver.rec.force_t[-5000:], dtype=np.int64)
+            f = np.array(self.driver.rec.force_n[-5000:])
+        if t.size == 0:
+            return math.nan
+        sel = t >= t[-1] - int(window_s * 1e9)
+        return float(f[sel].mean())
+
+    def wait_settled(self, target_n: float, band_n: float = 0.05, stable_s: float = 2.0,
+                     timeout_s: float = 120.0) -> float:
+        """Until the 1 s mean |F| stays within band of target for stable_s; returns seconds."""
+        t0 = time.monotonic()
+        since = None
+        while time.monotonic() - t0 < timeout_s:
+            self.sleep(0.1)
+            m = self.mean_force(1.0)
+            if math.isfinite(m) and abs(m - target_n) <= band_n:
+                since = since or time.monotonic()
+                if time.monotonic() - since >= stable_s:
+                    return time.monotonic() - t0
+            else:
+                since = None
+        raise BenchError(f'|F| did not settle at {target_n} N within {timeout_s:g} s '
+                         f'(1 s mean {self.mean_force(1.0):.3f} N)')
+
+    def arrays(self, since_ns: int = 0) -> dict[str, np.ndarray]:
+        with self.driver.lock:
+            return self.driver.rec.arrays(since_ns)
+
+    def safety_log(self) -> list[tuple[int, int, str]]:
+        with self.driver.lock:
+            return list(self.driver.rec.safety)
