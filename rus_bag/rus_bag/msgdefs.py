@@ -1,11 +1,20 @@
 """Message definitions for bag schemas: the ``ros2msg`` text rosbag2 and Foxglove use.
 
-The complete definition of ``pkg/msg/Type`` is its ``.msg`` text followed by each type it uses,
-recursively, once, each after a two-line delimiter (80 ``=`` and ``MSG: pkg/msg/Dep``); see
-rosbag2's ``docs/message_definition_encoding.md``. The ``.msg`` files come from the installed
-interface packages: ``<prefix>/share/<pkg>/msg/<Type>.msg`` for every prefix on
-``AMENT_PREFIX_PATH`` and then this interpreter's prefix (the venv, where the PyPI wheels and
-``rus_interfaces`` install without any environment variable).
+The complete definition of ``pkg/msg/Type`` is written exactly as rosbag2 writes it
+(``rosbag2_cpp``'s ``LocalMessageDefinitionSource``, used by ``rosbag2_storage_mcap``): the type's
+``.msg`` file as it is, then for each type its fields use (in sorted order, each dependency's own
+dependencies right after it, every type once) a newline, 80 ``=``, ``MSG: <name>`` and that
+type's ``.msg`` file. ``<name>`` is the field type as the ``.msg`` writes it: ``std_msgs/Header``,
+``pkg/Type`` for a same-package ``Type``, never ``pkg/msg/Type``. Foxglove's parser
+(``@foxglove/rosmsg``) looks a field's ``std_msgs/Header`` up under exactly that name, so a
+``MSG: std_msgs/msg/Header`` section (what rus_bag wrote before) leaves every message with a
+nested type undecodable there; rosbags and mcap_ros2 read both spellings. The bag's schema
+*name* stays ``pkg/msg/Type``, as rosbag2 names it.
+
+The ``.msg`` files come from the installed interface packages:
+``<prefix>/share/<pkg>/msg/<Type>.msg`` for every prefix on ``AMENT_PREFIX_PATH`` and then this
+interpreter's prefix (the venv, where the PyPI wheels and ``rus_interfaces`` install without any
+environment variable).
 """
 
 from __future__ import annotations
@@ -20,6 +29,7 @@ from pathlib import Path
 from rus_bag.errors import BagError
 
 DELIMITER = '=' * 80
+MAX_DEPTH = 50                  # ROSBAG2_CPP_LOCAL_MESSAGE_DEFINITION_SOURCE_MAX_RECURSION_DEPTH
 PRIMITIVES = frozenset({
     'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32',
     'uint32', 'int64', 'uint64', 'string', 'wstring'})
@@ -59,56 +69,64 @@ def _interface_file(pkg: str, name: str, suffix: str) -> Path | None:
 
 @functools.cache
 def msg_text(msgtype: str) -> str:
-    """The installed ``.msg`` text of ``msgtype``; :class:`BagError` if none is installed."""
+    """The installed ``.msg`` text of ``msgtype``, unchanged (no newline translation);
+    :class:`BagError` if none is installed."""
     pkg, name = split_type(msgtype)
     path = _interface_file(pkg, name, '.msg')
     if path is None:
         raise BagError(f'no message definition for {normalize_type(msgtype)}: '
                        f'share/{pkg}/msg/{name}.msg is in none of '
                        f'{", ".join(str(p) for p in prefixes())}')
-    return path.read_text(encoding='utf-8')
+    with open(path, encoding='utf-8', newline='') as f:
+        return f.read()
 
 
-def field_types(text: str, pkg: str) -> list[str]:
-    """The non-primitive field types of a ``.msg`` text, as ``pkg/msg/Type``, in order."""
-    out: list[str] = []
-    for line in text.splitlines():
-        code = line.split('#', 1)[0].strip()
-        if not code:
-            continue
-        token = code.split()[0]
-        base = token.split('[', 1)[0].split('<=', 1)[0]
+# rosbag2's field type pattern: the first word of a line, before an optional array suffix.
+_FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
+
+
+def dependencies(text: str, pkg: str) -> list[str]:
+    """The message types the fields of a ``.msg`` text use, named as rosbag2 names them in
+    ``MSG:`` lines (``pkg/Type`` as written, ``<pkg>/Type`` for a same-package ``Type``), sorted.
+
+    Two departures from rosbag2, both for files it cannot handle either: ``wstring`` is a
+    primitive (rosbag2 looks for a ``wstring.msg`` and falls back to IDL), and a bare ``Header``
+    with no ``Header.msg`` in ``pkg`` is ``std_msgs/Header`` (ROS 1 spelling; Foxglove's parser
+    resolves it the same way).
+    """
+    out: set[str] = set()
+    for m in _FIELD_TYPE.finditer(text):
+        base = m.group(1)
         if base in PRIMITIVES:                          # constants are always primitive
             continue
         if '/' in base:
-            dep = normalize_type(base)
-        elif base == 'Header':                         # ROS 1 spelling, still seen in old files
-            dep = 'std_msgs/msg/Header'
+            out.add(base)
+        elif base == 'Header' and _interface_file(pkg, base, '.msg') is None:
+            out.add('std_msgs/Header')
         else:
-            dep = f'{pkg}/msg/{base}'                  # same-package reference
-        if dep not in out:
-            out.append(dep)
-    return out
+            out.add(f'{pkg}/{base}')                    # same-package reference
+    return sorted(out)
 
 
 @functools.cache
 def definition(msgtype: str) -> str:
-    """The complete ``ros2msg`` definition of ``msgtype`` (itself first, then its dependencies,
-    depth first, each once)."""
-    root = normalize_type(msgtype)
-    seen = [root]
-    parts = [msg_text(root).rstrip('\n')]
-    stack = list(reversed(field_types(parts[0], split_type(root)[0])))
-    while stack:
-        dep = stack.pop()
-        if dep in seen:
-            continue
-        seen.append(dep)
-        text = msg_text(dep).rstrip('\n')
-        parts.append(f'{DELIMITER}\nMSG: {dep}\n{text}')
-        stack.extend(reversed([d for d in field_types(text, split_type(dep)[0])
-                               if d not in seen]))
-    return '\n'.join(parts) + '\n'
+    """The complete ``ros2msg`` definition of ``msgtype``, byte for byte what rosbag2 records:
+    its ``.msg`` text, then each dependency depth first in sorted order, each once."""
+    seen: set[str] = set()
+
+    def append(dep: str, depth: int) -> str:
+        if depth <= 0:                                  # rosbag2's limit (types are acyclic)
+            raise BagError(f'reached the maximum depth resolving the definition of {msgtype}')
+        text = msg_text(dep)
+        parts = [text]
+        for sub in dependencies(text, split_type(dep)[0]):
+            if sub not in seen:
+                seen.add(sub)
+                parts.append(f'\n{DELIMITER}\nMSG: {sub}\n')
+                parts.append(append(sub, depth - 1))
+        return ''.join(parts)
+
+    return append(normalize_type(msgtype), MAX_DEPTH)
 
 
 @functools.cache

@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import Reader as Rosbag2Reader
 
-from rus_bag.msgdefs import DELIMITER, definition
+from rus_bag.msgdefs import DELIMITER, PRIMITIVES, definition, dependencies, prefixes
 from rus_bag.writer import BagWriter, msgtype_of
 from rus_common import qos
 
@@ -99,18 +99,137 @@ def test_mcap_reader_and_ros2_decoder_read_every_type(tmp_path, samples) -> None
     assert 'rosbag2' in metadata
 
 
-def test_schema_text_is_rosbag2s_ros2msg_encoding(samples) -> None:
-    text = definition('geometry_msgs/msg/PoseStamped')
-    sections = text.split(DELIMITER + '\n')
-    assert not sections[0].startswith('MSG:') and 'Pose pose' in sections[0]
-    names = [s.splitlines()[0] for s in sections[1:]]
-    assert names == ['MSG: std_msgs/msg/Header', 'MSG: builtin_interfaces/msg/Time',
-                     'MSG: geometry_msgs/msg/Pose', 'MSG: geometry_msgs/msg/Point',
-                     'MSG: geometry_msgs/msg/Quaternion']
+def share_msg(pkg: str, name: str) -> str:
+    """An installed .msg file's exact text (bytes decoded, no newline translation)."""
+    for prefix in prefixes():
+        path = prefix / 'share' / pkg / 'msg' / f'{name}.msg'
+        if path.is_file():
+            return path.read_bytes().decode('utf-8')
+    raise AssertionError(f'{pkg}/msg/{name}.msg is not installed')
+
+
+def test_schema_text_is_byte_for_byte_rosbag2s_ros2msg_encoding() -> None:
+    # rosbag2 (rosbag2_cpp LocalMessageDefinitionSource): the .msg file as it is, then per
+    # dependency, in sorted order and depth first: newline, 80 '=', 'MSG: ' + the field type as
+    # the .msg writes it (pkg/Type, same-package types prefixed with the package), its .msg file.
+    def section(name: str) -> str:
+        pkg, typ = name.split('/')
+        return f'\n{DELIMITER}\nMSG: {name}\n' + share_msg(pkg, typ)
+
+    assert definition('geometry_msgs/msg/PoseStamped') == (
+        share_msg('geometry_msgs', 'PoseStamped') + section('geometry_msgs/Pose')
+        + section('geometry_msgs/Point') + section('geometry_msgs/Quaternion')
+        + section('std_msgs/Header') + section('builtin_interfaces/Time'))
+    assert definition('rus_interfaces/msg/SafetyState') == (
+        share_msg('rus_interfaces', 'SafetyState') + section('std_msgs/Header')
+        + section('builtin_interfaces/Time'))
+    assert definition('std_msgs/String') == share_msg('std_msgs', 'String')   # no dependencies
+    # A type two fields use is written once, where the sorted walk first meets it.
+    accel = definition('geometry_msgs/msg/AccelStamped')
+    assert [line for line in accel.splitlines() if line.startswith('MSG: ')] == [
+        'MSG: geometry_msgs/Accel', 'MSG: geometry_msgs/Vector3', 'MSG: std_msgs/Header',
+        'MSG: builtin_interfaces/Time']
+
+
+def test_dependencies_are_named_as_the_fields_write_them() -> None:
+    text = (
+        '# comment std_msgs/Bad x\n'
+        'uint8 LEVEL=3   # constants are primitive\n'
+        'string<=8 short\n'
+        'wstring wide\n'
+        '  std_msgs/Header header\n'
+        'Point[] points\n'
+        'geometry_msgs/Vector3[<=4] few\n'
+        'builtin_interfaces/Time[2] times\n'
+        'Header old_style\n'
+        '\n'
+        'int32[] plain\n')
+    assert dependencies(text, 'geometry_msgs') == [
+        'builtin_interfaces/Time', 'geometry_msgs/Point', 'geometry_msgs/Vector3',
+        'std_msgs/Header']
+    # A bare Header is the package's own Header.msg where it has one, else std_msgs/Header.
+    assert dependencies('Header h\n', 'std_msgs') == ['std_msgs/Header']
+    assert dependencies('Header h\n', 'sensor_msgs') == ['std_msgs/Header']
+
+
+def foxglove_names_resolve(text: str) -> list[str]:
+    """The complex field types of a ros2msg text that Foxglove's parser (@foxglove/rosmsg
+    fixupTypes) cannot find a section for: a name with a '/' must equal a 'MSG:' name exactly;
+    a bare name is looked up in the section's package (in the first section: any 'MSG:' name
+    ending in '/Name'). Primitives (constants too) and builtin_interfaces Time/Duration, which it
+    maps to its own time types, need none."""
+    sections = text.split('\n' + DELIMITER + '\n')
+    names = [s.split('\n', 1)[0].removeprefix('MSG: ').strip() for s in sections[1:]]
+    missing = []
+    for k, body in enumerate(sections):
+        namespace = names[k - 1].rsplit('/', 1)[0] if k else None
+        for line in body.splitlines()[1 if k else 0:]:
+            code = line.split('#', 1)[0].strip()
+            if not code:
+                continue
+            typ = code.split()[0].split('[', 1)[0].split('<=', 1)[0]
+            if typ in PRIMITIVES or typ in ('builtin_interfaces/Time',
+                                            'builtin_interfaces/Duration'):
+                continue
+            if '/' in typ:
+                found = typ in names
+            elif typ == 'Header':
+                found = 'std_msgs/Header' in names
+            elif namespace is not None:
+                found = f'{namespace}/{typ}' in names
+            else:
+                found = any(n.endswith('/' + typ) for n in names)
+            if not found:
+                missing.append(typ)
+    return missing
+
+
+def test_every_recorded_types_schema_resolves_as_foxglove_resolves_it(samples) -> None:
     for _topic, msg in samples:
-        assert definition(msgtype_of(msg)).count('MSG: ') == len(set(
-            line for line in definition(msgtype_of(msg)).splitlines()
-            if line.startswith('MSG: ')))
+        text = definition(msgtype_of(msg))
+        assert foxglove_names_resolve(text) == [], msgtype_of(msg)
+        names = [line for line in text.splitlines() if line.startswith('MSG: ')]
+        assert len(names) == len(set(names)) and not any('/msg/' in n for n in names)
+
+
+LEGACY = Path(__file__).parent / 'data' / 'legacy_msg_names'
+
+
+def test_bags_written_with_msg_in_the_schema_names_stay_readable() -> None:
+    """rus_bag wrote 'MSG: std_msgs/msg/Header' until the schema text matched rosbag2's; such a
+    bag (written by that writer, committed) reads as before with rus_bag, rosbags and mcap_ros2."""
+    from rus_bag.reader import BagReader
+    mcap_path = LEGACY / 'legacy_msg_names_0.mcap'
+    with open(mcap_path, 'rb') as f:
+        schemas = make_reader(f).get_summary().schemas.values()
+        assert all('MSG: std_msgs/msg/Header' in s.data.decode() for s in schemas)
+    expected = {'/ft/wrench': (('wrench', 'force', 'z'), 3.25),
+                '/sonologger/imu': (('linear_acceleration', 'z'), 9.81),
+                '/safety/state': (('reason',), 'force_warn')}
+    frames = {'/ft/wrench': 'ft_sensor', '/sonologger/imu': 'probe', '/safety/state': 'base'}
+
+    def check(topic: str, msg) -> None:
+        path, value = expected[topic]
+        got = msg
+        for name in path:
+            got = getattr(got, name)
+        assert got == value and msg.header.frame_id == frames[topic], (topic, msg)
+
+    ours = list(BagReader(LEGACY).messages())
+    assert [m.topic for m in ours] == ['/ft/wrench', '/sonologger/imu', '/safety/state']
+    for m in ours:
+        check(m.topic, m.message())
+    with AnyReader([LEGACY]) as reader:
+        theirs = [(c.topic, reader.deserialize(raw, c.msgtype)) for c, _t, raw in reader.messages()]
+    assert [t for t, _ in theirs] == [m.topic for m in ours]
+    for topic, msg in theirs:
+        check(topic, msg)
+    with open(mcap_path, 'rb') as f:
+        decoded = list(make_reader(f, decoder_factories=[DecoderFactory()])
+                       .iter_decoded_messages(log_time_order=True))
+    assert len(decoded) == 3
+    for _s, channel, _m, msg in decoded:
+        check(channel.topic, msg)
 
 
 def test_stored_qos_round_trips_through_channel_metadata(tmp_path) -> None:
