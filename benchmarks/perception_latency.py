@@ -38,9 +38,9 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from sensor_msgs.msg import Image  # noqa: E402
 
 from rus_common import qos  # noqa: E402
+from rus_common.images import mono8_image  # noqa: E402
 from rus_interfaces.msg import ImageFeatures  # noqa: E402
 from sim_datasets.perception import scenes  # noqa: E402
-from us_perception.node import mono8  # noqa: E402
 
 
 def frames(n: int) -> list[np.ndarray]:
@@ -71,7 +71,7 @@ def measure(cmd: list[str], polar: list[np.ndarray], seconds: float, rate_hz: fl
     spin = threading.Thread(target=ex.spin, daemon=True)
     spin.start()
     try:
-        msgs = [mono8(p, Image().header) for p in polar]
+        msgs = [mono8_image(p, Image().header.stamp, '') for p in polar]
         # Ready: the responder answers a probe frame.
         end = time.monotonic() + 60.0
         while time.monotonic() < end:

@@ -9,6 +9,7 @@
   <maintainer email="maintainers@rus-stack.invalid">RUS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>dataset_tools</exec_depend>

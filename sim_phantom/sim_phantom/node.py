@@ -22,6 +22,7 @@ from sensor_msgs.msg import Image
 from fr5_emulator.controller import Fr5Controller
 from fr5_emulator.server import Fr5Emulator
 from rus_common import qos
+from rus_common.images import mono8_image
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from rus_interfaces.msg import SimTruth, SyringeCommand
@@ -52,13 +53,7 @@ def resolve_schedule(value: str) -> SyringeSchedule | None:
 def polar_image(polar: np.ndarray, stamp, frame_id: str) -> Image:
     """A (beams, samples) uint8 frame as a mono8 Image: rows = samples (depth, the face at the
     top), columns = beams (left = the probe's -x side)."""
-    rows = np.ascontiguousarray(polar.T)
-    msg = Image(height=rows.shape[0], width=rows.shape[1], encoding='mono8', is_bigendian=0,
-                step=rows.shape[1])
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.data = rows.tobytes()
-    return msg
+    return mono8_image(polar.T, stamp, frame_id)
 
 
 class PhantomSimNode(Node):

@@ -31,6 +31,7 @@ from rclpy.time import Time
 from sensor_msgs.msg import Image, Imu
 
 from rus_common import qos
+from rus_common.images import mono8_image
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from sonologger_driver import link as linkstate
@@ -249,13 +250,8 @@ class SonologgerDriverNode(Node):
             self._event(link.data(frame.t_ns), 'frames')
 
     def _publish_frame(self, frame: Frame) -> None:
-        img = frame.image
-        msg = Image(height=img.shape[0], width=img.shape[1], encoding='mono8', is_bigendian=0,
-                    step=img.shape[1])
-        msg.header.stamp = self._stamp(frame.t_ns)
-        msg.header.frame_id = self.params.image_frame_id
-        msg.data = img.tobytes()
-        self._image_pub.publish(msg)
+        self._image_pub.publish(mono8_image(frame.image, self._stamp(frame.t_ns),
+                                            self.params.image_frame_id))
         self.frames_published += 1
 
     # ================================================================== status

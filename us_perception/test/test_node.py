@@ -14,15 +14,16 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 
 from rus_common import qos
+from rus_common.images import mono8_image
 from rus_common.params import ConfigError
 from rus_interfaces.msg import ImageFeatures
-from us_perception.node import PerceptionNode, mono8
+from us_perception.node import PerceptionNode
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'us_perception.yaml'
 
 
 def _frame(array: np.ndarray, sec: int, nanosec: int = 0) -> Image:
-    msg = mono8(array, Image().header)
+    msg = mono8_image(array, Image().header.stamp, '')
     msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
     msg.header.frame_id = 'probe'
     return msg

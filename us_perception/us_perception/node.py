@@ -18,6 +18,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Image
 
 from rus_common import qos
+from rus_common.images import mono8_image
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from rus_interfaces.msg import ImageFeatures
@@ -45,11 +46,6 @@ def image_array(msg: Image, shape: tuple[int, int]) -> np.ndarray:
                             f'{msg.height} rows of {msg.width}')
     buf = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)
     return np.ascontiguousarray(buf[:, :msg.width])
-
-
-def mono8(array: np.ndarray, header) -> Image:
-    return Image(header=header, height=array.shape[0], width=array.shape[1], encoding='mono8',
-                 is_bigendian=0, step=array.shape[1], data=array.tobytes())
 
 
 class PerceptionNode(Node):
@@ -106,8 +102,10 @@ class PerceptionNode(Node):
         out.header.frame_id = self.params.probe_frame
         self._features_pub.publish(out)
         if self.params.publish_images:
-            self._sector_pub.publish(mono8(res.sector, out.header))
-            self._mask_pub.publish(mono8(res.mask * np.uint8(255), out.header))
+            self._sector_pub.publish(mono8_image(res.sector, out.header.stamp,
+                                                  out.header.frame_id))
+            self._mask_pub.publish(mono8_image(res.mask * np.uint8(255), out.header.stamp,
+                                                out.header.frame_id))
         self.processed += 1
         t = res.times
         self._stage_sum += (t.convert_s, t.coupling_s, t.segment_s, t.features_s)

@@ -33,21 +33,22 @@ IMU_FRAME = 'sonologger_imu'
 IMAGE_FRAME = 'probe'
 
 
-def _stamp(msg_header: Any, t_ns: int) -> None:
-    msg_header.stamp.sec = int(t_ns // 1_000_000_000)
-    msg_header.stamp.nanosec = int(t_ns % 1_000_000_000)
+def _time(t_ns: int) -> Any:
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
 
 
 def write_session_bag(path: Path, data: SessionData) -> dict[str, int]:
     """The session's bag at ``path`` (a new directory); log time = header stamp. Returns the
     topic counts."""
-    from sensor_msgs.msg import Image, Imu
+    from sensor_msgs.msg import Imu
 
     from rus_bag import BagWriter
+    from rus_common.images import mono8_image
     gyro, acc, quat = data.imu_gyro_rad_s, data.imu_accel_m_s2, data.imu_quat_wxyz
     imu_t = data.imu_stamps_ns
     img_t = data.frame_stamps_ns
-    rows, cols = data.frames.shape[1:]
     with BagWriter(path, compression='zstd',
                    metadata={'generator': 'sim_datasets.demos', 'session': data.session_id}
                    ) as bag:
@@ -55,7 +56,7 @@ def write_session_bag(path: Path, data: SessionData) -> dict[str, int]:
         while i < imu_t.size or k < img_t.size:
             if k >= img_t.size or (i < imu_t.size and imu_t[i] <= img_t[k]):
                 m = Imu()
-                _stamp(m.header, int(imu_t[i]))
+                m.header.stamp = _time(int(imu_t[i]))
                 m.header.frame_id = IMU_FRAME
                 q = m.orientation
                 q.w, q.x, q.y, q.z = (float(v) for v in quat[i])
@@ -65,10 +66,7 @@ def write_session_bag(path: Path, data: SessionData) -> dict[str, int]:
                 bag.write(IMU_TOPIC, m, int(imu_t[i]))
                 i += 1
             else:
-                m = Image(height=rows, width=cols, encoding='mono8', is_bigendian=0, step=cols)
-                _stamp(m.header, int(img_t[k]))
-                m.header.frame_id = IMAGE_FRAME
-                m.data = data.frames[k].tobytes()
+                m = mono8_image(data.frames[k], _time(int(img_t[k])), IMAGE_FRAME)
                 bag.write(IMAGE_TOPIC, m, int(img_t[k]))
                 k += 1
         return bag.topic_counts()
