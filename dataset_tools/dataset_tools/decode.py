@@ -26,7 +26,7 @@ class DecodeError(ValueError):
     """A message's bytes do not hold the expected layout."""
 
 
-class ImuSample(NamedTuple):
+class DecodedImu(NamedTuple):
     """One IMU message: stamp (integer ns), orientation quaternion (x, y, z, w: the fusion's
     R_ES), angular velocity (rad/s, sensor frame), linear acceleration (m/s^2, sensor frame)."""
 
@@ -75,7 +75,7 @@ def _align(pos: int, n: int) -> int:
     return (pos + n - 1) // n * n
 
 
-def decode_imu(data: bytes | memoryview) -> ImuSample:
+def decode_imu(data: bytes | memoryview) -> DecodedImu:
     """The fields of a CDR ``sensor_msgs/msg/Imu`` that the analysis uses."""
     e = _endian(data)
     stamp, pos = _header(data, e)
@@ -86,7 +86,7 @@ def decode_imu(data: bytes | memoryview) -> ImuSample:
         a = struct.unpack_from(e + '3d', data, _ENCAPS + pos + 32 + 72 + 24 + 72)
     except struct.error:
         raise DecodeError('message too short for sensor_msgs/msg/Imu') from None
-    return ImuSample(stamp, q, w, a)
+    return DecodedImu(stamp, q, w, a)
 
 
 def decode_image(data: bytes | memoryview) -> ImageFrame:

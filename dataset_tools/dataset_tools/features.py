@@ -15,23 +15,21 @@ from typing import NamedTuple
 
 import numpy as np
 
+from us_perception.features import Features
 
-class FrameFeatures(NamedTuple):
+
+class StampedFeatures(NamedTuple):
+    """us_perception's features of the frame stamped ``stamp_ns`` (0: no frame)."""
+
     stamp_ns: int
-    area: float
-    dx: float
-    largest_component_fraction: float
-    coupling_quality: float
-    valid: bool
-    gate_reason: str
+    features: Features
 
 
-NO_FRAME = FrameFeatures(0, float('nan'), float('nan'), float('nan'), float('nan'), False,
-                         'no_frame')
+NO_FRAME = StampedFeatures(0, Features.unavailable('no_frame'))
 
 
-class FeatureExtractor:
-    """Lazily built perception pipeline (one per worker process)."""
+class LazyPerception:
+    """The perception pipeline, built on first use (one per worker process)."""
 
     def __init__(self, backend: str = 'onnx', model_path: str | None = None) -> None:
         self.backend = backend
@@ -49,8 +47,5 @@ class FeatureExtractor:
             self._pipe = PerceptionPipeline(PipelineConfig(), seg)
         return self._pipe
 
-    def features(self, stamp_ns: int, polar: np.ndarray) -> FrameFeatures:
-        f = self._pipeline().process(polar).features
-        return FrameFeatures(int(stamp_ns), float(f.area), float(f.dx),
-                             float(f.largest_component_fraction), float(f.coupling_quality),
-                             bool(f.valid), str(f.gate_reason))
+    def features(self, stamp_ns: int, polar: np.ndarray) -> StampedFeatures:
+        return StampedFeatures(int(stamp_ns), self._pipeline().process(polar).features)

@@ -40,7 +40,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from dataset_tools.corpus import list_sessions, load_mount, read_frames, read_session, session_path
-from dataset_tools.features import NO_FRAME, FeatureExtractor, FrameFeatures
+from dataset_tools.features import NO_FRAME, LazyPerception, StampedFeatures
 from dataset_tools.latency import LatencyCurve, LatencyParams, PooledCurve, session_curve
 from dataset_tools.segmentation import SegmentParams, segment
 from dataset_tools.splits import split_of
@@ -202,13 +202,13 @@ def _park(work: Path, session: str) -> Path:
     return work / (session.replace(os.sep, '_') + '.pkl')
 
 
-_EXTRACTORS: dict[tuple[str, str | None], FeatureExtractor] = {}
+_EXTRACTORS: dict[tuple[str, str | None], LazyPerception] = {}
 
 
-def _extractor(config: AnalysisConfig) -> FeatureExtractor:
+def _extractor(config: AnalysisConfig) -> LazyPerception:
     key = (config.backend, config.model_path)
     if key not in _EXTRACTORS:
-        _EXTRACTORS[key] = FeatureExtractor(config.backend, config.model_path)
+        _EXTRACTORS[key] = LazyPerception(config.backend, config.model_path)
     return _EXTRACTORS[key]
 
 
@@ -227,7 +227,7 @@ class MoveRecord(NamedTuple):
 
 
 def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
-           extractor: FeatureExtractor | None = None
+           extractor: LazyPerception | None = None
            ) -> tuple[list[ChunkRecord], list[MoveRecord]]:
     """Pre-move frames and features of one parked session's accepted moves -> chunk rows and
     move rows."""
@@ -237,7 +237,7 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
     ex = extractor or _extractor(config)
     split = split_of(ref.id)
     content = t_fr - tau_ns
-    per_move: dict[int, tuple[FrameFeatures, int, int, int]] = {}
+    per_move: dict[int, tuple[StampedFeatures, int, int, int]] = {}
     plan: list[tuple[int, list[int]]] = []
     check: dict[int, int] = {}                 # move -> first frame showing its still
     for mv in moves:
@@ -264,7 +264,7 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
             if stamp in wanted and stamp not in frames:
                 frames[stamp] = px.copy()
     for mi, cand in plan:
-        best: FrameFeatures | None = None
+        best: StampedFeatures | None = None
         for i in cand:
             px = frames.get(int(t_fr[i]))
             if px is None:
@@ -272,7 +272,7 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
             feat = ex.features(int(t_fr[i]), px)
             if best is None:
                 best = feat
-            if feat.valid:
+            if feat.features.valid:
                 best = feat
                 break
         _, n, a, b = per_move[mi]
@@ -281,21 +281,21 @@ def stage2(ref: SessionRef, tau_ns: int, config: AnalysisConfig, work: Path,
     for mi, k in check.items():
         px = frames.get(int(t_fr[k]))
         best = per_move[mi][0]
-        if px is None or not best.valid:
+        if px is None or not best.features.valid:
             continue
-        feat = ex.features(int(t_fr[k]), px)
+        feat = ex.features(int(t_fr[k]), px).features
         if feat.valid:
-            change[mi] = abs(best.dx - feat.dx)
+            change[mi] = abs(best.features.dx - feat.dx)
     by_index = {m.index: m for m in moves}
     rows = []
     for c in chunks:
-        feat, n, a, b = per_move[c.move]
+        (stamp_ns, feat), n, a, b = per_move[c.move]
         rows.append(ChunkRecord(ref.id, split, c.move, c.index, c.start_ns, c.end_ns,
                                 by_index[c.move].duration_s, *c.theta_deg, feat.dx, feat.area,
                                 feat.largest_component_fraction, feat.coupling_quality,
-                                feat.valid, feat.gate_reason, feat.stamp_ns, n, a, b))
-    move_rows = [MoveRecord(ref.id, m.index, m.theta_deg, per_move[m.index][0].dx,
-                            per_move[m.index][0].valid, change.get(m.index, math.nan))
+                                feat.valid, feat.gate_reason, stamp_ns, n, a, b))
+    move_rows = [MoveRecord(ref.id, m.index, m.theta_deg, per_move[m.index][0].features.dx,
+                            per_move[m.index][0].features.valid, change.get(m.index, math.nan))
                  for m in moves]
     return rows, move_rows
 

@@ -245,7 +245,7 @@ class RecordingConfig:
 
 
 @dataclass(frozen=True)
-class SimTruth:
+class RecordingTruth:
     """The unknowns the simulator drew: what the hand-eye alignment should recover."""
 
     R_PS: np.ndarray                  # (3, 3) sensor -> probe
@@ -273,7 +273,7 @@ class Recording:
     accel_m_s2: np.ndarray
     mag_ut: np.ndarray
     quat_wxyz: np.ndarray
-    truth: SimTruth
+    truth: RecordingTruth
     config: RecordingConfig = field(repr=False)
 
 
@@ -397,7 +397,7 @@ def build_recording(cfg: RecordingConfig) -> Recording:
     robot_stamps = np.maximum.accumulate(robot_stamps)
     return Recording(robot_t_ns=robot_stamps, q_rad=q_rob, tcp_T=tcp_T, imu_t_ns=stamps[idx],
                      gyro_rad_s=gyro[idx], accel_m_s2=accel[idx], mag_ut=mag[idx],
-                     quat_wxyz=quat, truth=SimTruth(R_PS, t_PS, R_WB, q_off), config=cfg)
+                     quat_wxyz=quat, truth=RecordingTruth(R_PS, t_PS, R_WB, q_off), config=cfg)
 
 
 # --- bag -------------------------------------------------------------------------------------

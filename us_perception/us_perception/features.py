@@ -63,6 +63,13 @@ class Features:
     components: int
     edge_fraction: float
 
+    @classmethod
+    def unavailable(cls, reason: str) -> Features:
+        """No measurement (e.g. no frame at all): NaN quantities, not valid, ``reason``."""
+        nan = math.nan
+        return cls(area=nan, dx=nan, largest_component_fraction=nan, coupling_quality=nan,
+                   valid=False, gate_reason=reason, components=0, edge_fraction=nan)
+
 
 def mask_geometry(mask: np.ndarray) -> tuple[int, float, float, int]:
     """(pixels, centroid column, largest-component fraction, components) of a 0/1 uint8 mask;
