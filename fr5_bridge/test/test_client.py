@@ -10,10 +10,9 @@ from pathlib import Path
 import pytest
 
 from fr5_bridge.client import RpcCallError, RpcClient, RpcFault, RpcLinkError, RpcTimeout
-
-server = pytest.importorskip('fr5_emulator.server')
-from fr5_emulator.arm import KinematicArm  # noqa: E402
-from fr5_emulator.controller import Fr5Controller  # noqa: E402
+from fr5_emulator import server
+from fr5_emulator.arm import KinematicArm
+from fr5_emulator.controller import Fr5Controller
 
 ROOT = Path(__file__).resolve().parents[2]
 

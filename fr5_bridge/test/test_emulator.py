@@ -16,13 +16,12 @@ from std_srvs.srv import SetBool, Trigger
 
 from fr5_bridge.convert import rpy_deg_to_quaternion
 from fr5_bridge.node import HELD_ESTOP, Fr5BridgeNode
+from fr5_emulator import server as emulator
+from fr5_emulator.arm import KinematicArm
+from fr5_emulator.controller import Fr5Controller
+from fr5_emulator.kinematics import HOME_DEG
 from rus_common import qos
 from rus_interfaces.msg import RobotStatus
-
-emulator = pytest.importorskip('fr5_emulator.server')
-from fr5_emulator.arm import KinematicArm  # noqa: E402
-from fr5_emulator.controller import Fr5Controller  # noqa: E402
-from fr5_emulator.kinematics import HOME_DEG  # noqa: E402
 
 ACTIVATION = ['GetControllerIP', 'GetSoftwareVersion', 'ResetAllError', 'Mode', 'RobotEnable',
               'SetToolCoord', 'FT_SetRCS', 'SetRobotRealtimeStateSamplePeriod', 'StopMotion',

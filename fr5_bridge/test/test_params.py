@@ -47,7 +47,7 @@ def test_shipped_yaml_holds_exactly_the_defaults() -> None:
 
 
 def test_rpy_quaternion_is_rz_ry_rx() -> None:
-    np = pytest.importorskip('numpy')
+    import numpy as np
 
     def rot(axis: int, deg: float):
         c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
