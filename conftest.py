@@ -67,3 +67,29 @@ def in_process(rclpy_context):
         ex.shutdown()
         probe.destroy_node()
         node.destroy_node()
+
+
+# A skip must say which hardware is missing: anything else that does not run on a fresh clone is
+# a benchmark, not a test. A skip whose reason names no hardware fails the run.
+HARDWARE_WORDS = ('hardware', 'device', '/dev/', 'GPU', 'serial port', 'real arm', 'FR5 arm')
+_bad_skips: list[str] = []
+
+
+def pytest_runtest_logreport(report) -> None:
+    if report.skipped and not hasattr(report, 'wasxfail'):
+        reason = str(report.longrepr[-1]) if isinstance(report.longrepr, tuple) else \
+            str(report.longrepr)
+        if not any(w.lower() in reason.lower() for w in HARDWARE_WORDS):
+            _bad_skips.append(f'{report.nodeid}: {reason}')
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    if _bad_skips and exitstatus == 0:
+        session.exitstatus = 1
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    if _bad_skips:
+        terminalreporter.section('skips that name no missing hardware (each fails the run)')
+        for line in _bad_skips:
+            terminalreporter.write_line(line)

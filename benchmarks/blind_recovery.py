@@ -14,10 +14,12 @@ truth/*.json) is read afterwards, for scoring:
 - latency within +-10 ms of the generator's image latency;
 - the corrective axis and its sign;
 - the dead band within +-0.01 of the operator's;
-- rho (per chunk, gate-valid) within +-0.05 of the generator's truth rho.
-
-It also prints the dead band the same estimator gives on the generator's own labels (true dx
-and true rotation signs), which separates estimator bias from perception and IMU error. Writes
+- rho (per chunk, gate-valid) within +-0.05 of the generator's truth rho;
+- the dead band the same estimator gives on the generator's own labels (true dx and true
+  rotation signs) within +-0.01 too, which separates estimator bias from perception and IMU
+  error;
+- for demo_paper at 268 sessions: the four counts (sessions, frames, moves, chunks), by the
+  generator's truth and by the blind analysis, within +-10 % of the paper's. Writes
 ``results/blind_recovery.{md,json}``; exits 1 if any criterion fails.
 """
 
@@ -33,7 +35,8 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ('demo_paper', 'demo_flipped', 'demo_yaw')
-TOL = {'latency_ms': 10.0, 'dead_band': 0.01, 'rho': 0.05}
+TOL = {'latency_ms': 10.0, 'dead_band': 0.01, 'rho': 0.05, 'counts_rel': 0.10}
+PAPER_COUNTS = {'sessions': 268, 'frames': 45_902, 'moves': 1_818, 'chunks': 4_389}
 
 
 def corpus_dir(scenario: str, seed: int | None) -> Path:
@@ -96,7 +99,13 @@ def score(scenario: str, corpus: Path, workers: int) -> dict:
         'axis_sign': (row['axis'], row['sign']) == (ax, op['sign']),
         'dead_band': abs(row['dead_band'] - row['dead_band_truth']) <= TOL['dead_band'],
         'rho': abs(row['rho'] - row['rho_truth']) <= TOL['rho'],
+        'dead_band_truth_labels': abs(row['dead_band_truth_labels'] - row['dead_band_truth'])
+        <= TOL['dead_band'],
     }
+    if scenario == 'demo_paper' and doc['counts']['sessions'] == PAPER_COUNTS['sessions']:
+        row['pass']['paper_counts'] = all(
+            abs(counts[k] - paper) <= TOL['counts_rel'] * paper
+            for counts in (res.counts, doc['counts']) for k, paper in PAPER_COUNTS.items())
     return row
 
 

@@ -7,8 +7,8 @@ here, for scoring. rho is compared with the generator's per-chunk, gate-valid tr
 (``sim_datasets.demos.stats.spearman(per='chunk', require_valid=True)``), the definition of the
 paper's n = 3,920-chunk rho. 30 sessions per scenario: latency and rho have margins of several
 times their spread there; the dead band does not (its SD at 30 sessions is ~0.009 even on the
-generator's true labels), so it is held to +-0.025 here and to +-0.01 on the full-size corpus
-(README: measured per seed).
+generator's true labels), so it is held to +-0.025 here; the +-0.01 claim, the paper's counts
+and the truth-label dead band at the full corpus size are benchmarks/blind_recovery.py's.
 """
 
 import json
@@ -103,49 +103,6 @@ def test_dead_band_within_statistical_band(recovered):
     assert db.ci_low <= db.dead_band <= db.ci_high
 
 
-FULL = Path(__file__).resolve().parents[2] / 'build' / 'demo_corpus'
-
-
-@pytest.mark.skipif(not (FULL / 'corpus.yaml').is_file(),
-                    reason='needs build/demo_corpus (demo_generator --scenario demo_paper)')
-def test_dead_band_full_corpus_truth_labels():
-    """On the full-size demo_paper corpus's own truth (sign-match labels of the gate-valid
-    moves), the estimator lands within +-0.01 of the operator's dead band."""
-    import yaml
-
-    from dataset_tools.stats import dead_band_posterior
-    doc = yaml.safe_load((FULL / 'corpus.yaml').read_text())
-    truth_db = doc['scenario']['operator']['dead_band']
-    truths = [json.loads(f.read_text()) for f in sorted((FULL / 'truth').glob('*.json'))]
-    db = dead_band_posterior(*truth_stats.move_labels(truths))
-    assert db.dead_band == pytest.approx(truth_db, abs=0.01)
-
-
 def test_scenarios_exist():
     for s in SCENARIOS:
         assert Path(load_scenario(s).name) == Path(s)
-
-
-PAPER_COUNTS = {'sessions': 268, 'frames': 45_902, 'moves': 1_818, 'chunks': 4_389}
-
-
-@pytest.mark.skipif(not (FULL / 'corpus.yaml').is_file(),
-                    reason='needs build/demo_corpus (demo_generator --scenario demo_paper)')
-@pytest.mark.timeout(600)
-def test_full_corpus_blind_recovery_and_paper_counts():
-    """The full-size demo_paper corpus (~30 s on 2 cores): the four counts, by the generator's
-    truth and by the blind analysis, within +-10 % of the paper's; latency, axis, sign, rho and
-    the dead band (+-0.01) against the truth."""
-    import yaml
-    doc = yaml.safe_load((FULL / 'corpus.yaml').read_text())
-    op, truth = doc['scenario']['operator'], doc['counts']
-    res = analyze(FULL, None, CONFIG)
-    for k, paper in PAPER_COUNTS.items():
-        assert truth[k] == pytest.approx(paper, rel=0.10), ('truth', k)
-        assert res.counts[k] == pytest.approx(paper, rel=0.10), ('analysis', k)
-    assert res.latency_ms == pytest.approx(doc['scenario']['timing']['latency_ms'], abs=10.0)
-    b = res.behaviour
-    assert (b.axis, b.sign) == (op['corrective_axis'], op['sign'])
-    rho_truth = doc['truth_summary']['spearman_chunk_valid'][op['corrective_axis']]
-    assert b.axes[b.axis_index].rho == pytest.approx(rho_truth, abs=0.05)
-    assert b.dead_band.dead_band == pytest.approx(op['dead_band'], abs=0.01)

@@ -59,9 +59,11 @@ def test_blind_recovery(recovered):
     assert res.counts['sessions'] == 24 and res.counts['sessions_skipped'] == 0
     # The probe is held in every still here: the still check drops (almost) no move.
     assert res.counts['moves_pre_moving'] <= 0.02 * res.counts['moves']
-    # Far outside the dead band nearly every move corrects; inside it is near chance.
+    # Far outside the dead band nearly every move corrects; inside it is near chance (the first
+    # bin lies inside the dead band of every truth here).
+    assert b.bins[0].hi <= p.dead_band + 1e-9
     assert b.bins[-1].fraction > 0.8
-    assert abs(b.bins[0].fraction - 0.5) < 0.2 if p.dead_band >= 0.03 else True
+    assert abs(b.bins[0].fraction - 0.5) < 0.2
 
 
 @pytest.mark.timeout(600)

@@ -234,6 +234,15 @@ class World:
             'indentation_m': max(0.0, rest_z - float(tcp[2])),
         }
 
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo's warning counters since the reset, by name (``mjWARN_BADQACC``: the
+        integration went unstable and MuJoCo reset the state; ``mjWARN_CONTACTFULL``: contacts
+        were dropped, ...); empty when none fired."""
+        names = {int(getattr(mujoco.mjtWarning, n)): n for n in dir(mujoco.mjtWarning)
+                 if n.startswith('mjWARN_')}
+        return {names.get(i, str(i)): int(w.number) for i, w in enumerate(self.data.warning)
+                if w.number}
+
     def lumen(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Lumen centre (world, m) and ellipsoid radii (m), or None in a scene without one."""
         if self._lumen_geom < 0:

@@ -39,6 +39,23 @@ def test_scene_compiles_and_steps(scene):
     # home keyframe: probe 5 mm above the surface, no contact
     assert w.truth()['contact_force_n'] == 0.0
     assert w.truth()['tcp_z_m'] - w.truth()['surface_z_m'] == pytest.approx(0.005, abs=3e-4)
+    assert w.warnings() == {}
+
+
+@pytest.mark.parametrize('scene', sorted(SCENES))
+def test_pressing_into_each_scene_raises_no_mujoco_warning(scene):
+    """MuJoCo reports instability (a reset on bad accelerations), full contact or constraint
+    buffers and bad inertia only through its warning counters: none may fire while the probe
+    is pressed 4 mm into the scene and held, nor does a bad control go unnoticed."""
+    w = World(WorldConfig(scene=scene, ft_noise=QUIET))
+    w.step(0.2)
+    lower_tcp(w, 0.009)
+    w.step(3.0)
+    assert w.truth()['contact_force_n'] > 0.5
+    assert w.warnings() == {}
+    w.data.ctrl[0] = np.nan                         # the counter is real: a NaN control fires it
+    w.step(0.01)
+    assert 'mjWARN_BADCTRL' in w.warnings()
 
 
 def test_unknown_scene_is_named():
@@ -155,9 +172,9 @@ def test_lumen_volume_sets_radii_and_lifts_the_gel():
 
 def test_shipped_schedules_load():
     from sim_phantom.node import SCENARIO_DIR, resolve_schedule
-    for path in sorted(SCENARIO_DIR.glob('*.yaml')):
-        if path.name == 'force_bench_experiments.yaml' or path.name.startswith('demo_'):
-            continue                 # the experiment plan and the demonstration scenarios
+    paths = sorted(SCENARIO_DIR.glob('*.yaml'))
+    assert paths
+    for path in paths:
         s = resolve_schedule(path.name)
         assert s is not None and s.events, path.name
 
