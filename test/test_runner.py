@@ -17,6 +17,16 @@ def test_bad_parameter_stops_start_up_naming_it(start_stack) -> None:
     assert any('safety_supervisor died with exit code 2' in line for line in stack.stderr)
 
 
+@pytest.mark.parametrize('args', [('--stack', 'safety', 'safety_supervisor'),
+                                  ('phantom_sim', 'phantom_sim_bladder'),
+                                  ('force_admittance', 'force_admittance')])
+def test_a_node_named_twice_is_refused_before_anything_starts(start_stack, args) -> None:
+    stack = start_stack(*args)
+    assert stack.proc.wait(timeout=30) == 2
+    assert any('would run twice' in line for line in stack.stderr), stack.stderr
+    assert stack.pids == {}
+
+
 def test_sigterm_reaches_every_node_and_exits_cleanly(start_stack) -> None:
     stack = start_stack('--stack', 'safety')
     assert stack.wait_log('safety_supervisor', 'supervising at')
