@@ -178,6 +178,8 @@ class Fr5Controller:
         if not 1 <= int(state_period_ms) <= 1000:
             raise ValueError('state_period_ms must be 1-1000')
         self.state_period_ms = int(state_period_ms)
+        self._boot_state_period_ms = self.state_period_ms
+        self.power_cycles = 0
         self.controller_ip = '192.168.58.2'
         self.calls: deque[RpcCall] = deque(maxlen=10000)
 
@@ -372,6 +374,39 @@ class Fr5Controller:
                 self._stop_now()
             else:
                 self.estop = False
+
+    def power_cycle(self) -> None:
+        """A controller reboot (test hook): back to the start-up state of the assumptions above.
+
+        Lost: enable/mode/latched errors, servo mode and its command counter, every tool frame
+        (tool 0 active), the F/T zero (raw and data read the same again), the RCS, the state
+        period (the constructor's) and SetRobotStopOnComDisc. Kept: the arm where it stands
+        (motion stops), the physical e-stop button (still pressed if it was), the call record.
+        The server's :meth:`~fr5_emulator.server.Fr5Emulator.restart` drops the connections.
+        """
+        with self.lock:
+            self._stop_now()
+            self.enabled = not self.estop
+            self._estop_latched = self.estop
+            self.mode = 0
+            self.main_code = self.sub_code = 0
+            self.servo_active = False
+            self.motion_done = 1
+            q = self._measured()
+            self.servo_cmd_count = 0
+            self.last_servo_target = q.copy()
+            self.tool_id = 0
+            self.tools = {0: np.zeros(6)}
+            self._tool_T_flange = np.eye(4)
+            self.ft_active = 1
+            self.ft_rcs = 0
+            self.ft_zero = np.zeros(6)
+            self.ft_config = [0, 0, 0, 0]
+            self.state_period_ms = self._boot_state_period_ms
+            self.stop_on_com_disc = {p: (0, 0) for p in range(4)}
+            self._com_lost_since = {0: None, 3: None}
+            self._seg_ended_ns = None
+            self.power_cycles += 1
 
     def inject_fault(self, main: int, sub: int) -> None:
         """Latch an error (main, sub) until ResetAllError; motion stops."""

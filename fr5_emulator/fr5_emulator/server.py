@@ -288,6 +288,20 @@ class Fr5Emulator:
             t.join(timeout=2.0)
         self._threads.clear()
 
+    def restart(self, downtime_s: float = 0.2) -> None:
+        """Emulate a controller reboot: every connection drops, the ports refuse connections
+        for ``downtime_s``, then the controller serves again on the same ports in its start-up
+        state (:meth:`Fr5Controller.power_cycle`: F/T zero, tools, servo counter lost) with
+        ``frame_cnt`` from 0. The arm and its F/T sensor are untouched. Blocks for the downtime.
+        """
+        if not self._started:
+            raise RuntimeError('not started')
+        self.stop()
+        self.controller.power_cycle()
+        self.packer.frame_cnt = 0
+        time.sleep(max(0.0, float(downtime_s)))
+        self.start()
+
     def _spawn(self, target: Any, name: str) -> None:
         t = threading.Thread(target=target, name=name, daemon=True)
         t.start()
