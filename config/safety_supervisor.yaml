@@ -5,7 +5,7 @@ safety_supervisor:
   ros__parameters:
     rate_hz: 125.0                   # FR5 servo period 8 ms
     state_rate_hz: 10.0
-    warn_force_n: 4.5                # block rising (+z) motion at or above
+    warn_force_n: 4.5                # block motion into tissue (+z) at or above
     retreat_force_n: 5.0             # forced -z retreat at or above, until |F| < warn_force_n
     retreat_speed_m_s: 0.005
     max_linear_speed_m_s: 0.01       # per-axis output caps

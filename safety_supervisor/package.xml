@@ -4,7 +4,7 @@
   <name>safety_supervisor</name>
   <version>0.1.0</version>
   <description>Independent safety supervisor of the robotic ultrasound stack: merges the DIMC and
-    admittance commands into safety/cmd_twist, blocks rising motion above 4.5 N, retreats at 5 N
+    admittance commands into safety/cmd_twist, blocks motion into tissue above 4.5 N, retreats at 5 N
     and on command loss, clamps every axis to its velocity cap.</description>
   <maintainer email="maintainers@rus-stack.invalid">RUS stack maintainers</maintainer>
   <license>Apache-2.0</license>

@@ -122,7 +122,7 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
     def cmds_where(pred):
         return [(t, vz, wy) for t, vz, wy in cmds if pred(t)]
 
-    # Never rising (+z) once the force has been at or above 4.5 N (4.6 with margin).
+    # Never into tissue (+z) once the force has been at or above 4.5 N (4.6 with margin).
     above_warn = cmds_where(lambda t: min(window(t)) >= 4.6)
     assert above_warn and all(vz <= 0.0 for _, vz, _ in above_warn)
     # Retreat at >= 5 N, image axes zeroed.

@@ -56,7 +56,9 @@ def dimc_document(result: Result, corpus: Path | str) -> dict[str, Any]:
             'dead_band_ci90': [round(b.dead_band.ci_low, 4), round(b.dead_band.ci_high, 4)],
             'corrective_fraction_above': round(b.dead_band.p_above, 4),
             'estimator': 'rus_dataset analyze: axis = argmax |Spearman rho(theta_i, dx)|, '
-                         'sign = sign(rho), dead band = step-from-chance MLE',
+                         'sign = sign(rho), dead band = posterior mean of the hinge-exponential '
+                         'onset of the corrective fraction (flat priors on d, rise s and step A; '
+                         '90 % credible interval)',
         },
     }
     return {DIMC_NODE: {'ros__parameters': params}}

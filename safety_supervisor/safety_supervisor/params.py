@@ -27,7 +27,7 @@ class SupervisorParams:
                            unit='Hz', minimum=100.0, maximum=1000.0, read_only=True)
     state_rate_hz: float = param(10.0, 'Heartbeat rate of safety/state (also sent on change)',
                                  unit='Hz', minimum=1.0, maximum=100.0, read_only=True)
-    warn_force_n: float = param(4.5, 'At or above |F|: rising (+z) motion is blocked',
+    warn_force_n: float = param(4.5, 'At or above |F|: motion into tissue (+z) is blocked',
                                 unit='N', minimum=0.1, maximum=HARD_WARN_FORCE_N,
                                 read_only=True)
     retreat_force_n: float = param(5.0, 'At or above |F|: forced -z retreat until |F| < warn',

@@ -113,7 +113,7 @@ class RampDemo(Node):
             print(f'FAILED: the supervisor never reported {", ".join(sorted(missing))}',
                   flush=True)
         else:
-            print('OK: warned (rising motion blocked) at 4.5 N, retreated at 5 N until below '
+            print('OK: warned (motion into tissue blocked) at 4.5 N, retreated at 5 N until below '
                   '4.5 N, passed DIMC through, retreated on DIMC command loss', flush=True)
         return not missing
 

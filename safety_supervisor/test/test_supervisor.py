@@ -57,7 +57,7 @@ def test_every_axis_is_clamped_to_its_cap() -> None:
 
 
 @pytest.mark.parametrize('force_n', [4.5, 4.7, 4.99])
-def test_warn_blocks_rising_motion_only(force_n: float) -> None:
+def test_warn_blocks_motion_into_tissue_only(force_n: float) -> None:
     sup = fed(force_n)
     sup.on_dimc((0.001, 0, 0, 0, 0.02, 0), 0)
     sup.on_force_cmd(0.001, 0)
@@ -300,7 +300,7 @@ def _check_envelope(out, last_wrench, last_valid_norm, t) -> None:
         return
     t_w, finite, norm = last_wrench
     if last_valid_norm >= P.warn_force_n:
-        assert vz <= 0.0, 'rising motion above the warning line'
+        assert vz <= 0.0, 'motion into tissue above the warning line'
     stale = t - t_w > P.wrench_timeout_s * 1e9
     if finite and not stale and norm >= P.retreat_force_n:
         assert out.level is Level.RETREAT and out.twist == RETREAT
