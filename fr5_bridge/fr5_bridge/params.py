@@ -1,9 +1,10 @@
 """Parameter schema of the FR5 bridge. Everything that moves the arm is read-only at run time.
 
 Step caps: the supervisor clamps ``safety/cmd_twist`` to 10 mm/s and 5 deg/s; at the 8 ms servo
-period that is 0.08 mm and 0.04 deg per step, the defaults here. The hard limits cap a step at the
-supervisor's own hard limits (20 mm/s, 15 deg/s) whatever the servo period, so this file can make
-the bridge stricter than the supervisor, never laxer.
+period that is 0.08 mm and 0.04 deg per step, the defaults here. A step is capped at the hard
+speed limits the supervisor reads too (:mod:`rus_common.safety_limits`: 20 mm/s, 15 deg/s)
+whatever the servo period, so this file can make the bridge stricter than the supervisor, never
+laxer.
 """
 
 from __future__ import annotations
@@ -13,11 +14,10 @@ from dataclasses import dataclass
 
 from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
 from fr5_bridge.servo import ServoLimits
+from rus_common.safety_limits import HARD_MAX_ANGULAR_SPEED_DEG_S, HARD_MAX_LINEAR_SPEED_MM_S
 from rus_common.schema import ParameterValueError, param, validate
 
 BACKEND_HOSTS = {'sim': SIM_HOST, 'fr5': DEFAULT_ARM_HOST}
-HARD_MAX_LINEAR_SPEED_MM_S = 20.0          # = safety_supervisor HARD_MAX_LINEAR_SPEED_M_S
-HARD_MAX_ANGULAR_SPEED_DEG_S = 15.0        # = safety_supervisor HARD_MAX_ANGULAR_SPEED_RAD_S
 HARD_MAX_CMD_TIMEOUT_S = 0.2
 HARD_MAX_STATE_TIMEOUT_S = 0.5
 # The probe TCP of the simulated probe: its face 185 mm along flange z, axes = flange axes.

@@ -10,6 +10,7 @@ import yaml
 
 from fr5_bridge.convert import pose_to_si, rpy_deg_to_quaternion
 from fr5_bridge.params import BridgeParams
+from rus_common import safety_limits
 from rus_common.params import ParameterValueError
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'fr5_bridge.yaml'
@@ -66,3 +67,20 @@ def test_rpy_quaternion_is_rz_ry_rx() -> None:
     pos, quat = pose_to_si((-497.0, -102.0, 477.0, 180.0, 0.0, 90.0))
     assert pos == pytest.approx((-0.497, -0.102, 0.477))
     assert sum(q * q for q in quat) == pytest.approx(1.0)
+
+
+def test_step_caps_are_bounded_by_the_shared_hard_speed_limits() -> None:
+    from fr5_bridge import params as bp
+    assert bp.HARD_MAX_LINEAR_SPEED_MM_S is safety_limits.HARD_MAX_LINEAR_SPEED_MM_S
+    assert bp.HARD_MAX_ANGULAR_SPEED_DEG_S is safety_limits.HARD_MAX_ANGULAR_SPEED_DEG_S
+    for period in (0.002, 0.008, 0.016):
+        at_mm = safety_limits.HARD_MAX_LINEAR_SPEED_MM_S * period
+        at_deg = safety_limits.HARD_MAX_ANGULAR_SPEED_DEG_S * period
+        BridgeParams(cmd_period_s=period, max_step_mm=at_mm, max_step_deg=at_deg,
+                     cmd_timeout_s=0.05)
+        with pytest.raises(ParameterValueError, match="'max_step_mm'"):
+            BridgeParams(cmd_period_s=period, max_step_mm=at_mm * 1.01, max_step_deg=at_deg,
+                         cmd_timeout_s=0.05)
+        with pytest.raises(ParameterValueError, match="'max_step_deg'"):
+            BridgeParams(cmd_period_s=period, max_step_mm=at_mm, max_step_deg=at_deg * 1.01,
+                         cmd_timeout_s=0.05)

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rus_common.safety_limits import HARD_MAX_ANGULAR_SPEED_RAD_S, HARD_MAX_LINEAR_SPEED_M_S
 from rus_common.schema import ParameterValueError, param, validate
 
 HARD_WARN_FORCE_N = 4.5
 HARD_RETREAT_FORCE_N = 5.0
-HARD_MAX_LINEAR_SPEED_M_S = 0.02
-HARD_MAX_ANGULAR_SPEED_RAD_S = 0.2618      # 15 deg/s
+# The speed ceilings (20 mm/s, 15 deg/s) are shared with the FR5 bridge: rus_common.safety_limits.
 HARD_MIN_RETREAT_SPEED_M_S = 0.001          # a retreat slower than 1 mm/s is no retreat
 HARD_MAX_WRENCH_TIMEOUT_S = 0.2
 HARD_MAX_COMMAND_TIMEOUT_S = 1.0
