@@ -2,8 +2,9 @@
 
 - :class:`RpcClient`: XML-RPC on port 20003 over one kept-alive HTTP/1.1 connection with a socket
   timeout; calls are serialised by one lock (the controller is a single-writer channel). Errors
-  are typed: :class:`RpcTimeout`, :class:`RpcFault` (XML-RPC faults such as -506 unknown method,
-  -502 bad arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError`.
+  are typed (:mod:`fr5_bridge.errors`, base :class:`~fr5_bridge.errors.ControllerRpcError`):
+  :class:`RpcTimeout`, :class:`RpcFault` (XML-RPC faults such as -506 unknown method, -502 bad
+  arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError`.
 - :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with exponential
   back-off and hands every valid frame to a callback with its host monotonic receive time.
 
@@ -21,46 +22,12 @@ import xmlrpc.client
 from collections.abc import Callable
 from typing import Any
 
+from fr5_bridge.errors import RpcCallError, RpcFault, RpcLinkError, RpcTimeout
 from fr5_bridge.protocol import RobotState, StateFrameParser
 
+__all__ = ['RpcCallError', 'RpcClient', 'RpcFault', 'RpcLinkError', 'RpcTimeout', 'StateLink']
+
 _log = logging.getLogger(__name__)
-
-
-class RpcError(Exception):
-    """Base of every XML-RPC failure; ``method`` names the call."""
-
-    def __init__(self, method: str, message: str) -> None:
-        self.method = method
-        super().__init__(f'{method}: {message}')
-
-
-class RpcTimeout(RpcError):
-    """No reply within the socket timeout. Whether the controller executed the call is unknown."""
-
-    def __init__(self, method: str, timeout_s: float) -> None:
-        self.timeout_s = timeout_s
-        super().__init__(method, f'no reply within {timeout_s:g} s')
-
-
-class RpcLinkError(RpcError):
-    """The connection could not be made or broke (refused, reset, malformed HTTP)."""
-
-
-class RpcFault(RpcError):
-    """An XML-RPC fault from the controller (-506 unknown method, -502 bad arguments, ...)."""
-
-    def __init__(self, method: str, code: int, message: str) -> None:
-        self.code = code
-        self.fault_message = message
-        super().__init__(method, f'fault {code}: {message}')
-
-
-class RpcCallError(RpcError):
-    """The call returned a non-zero error code (e.g. 14 execution failed, 99 safety stop)."""
-
-    def __init__(self, method: str, code: int) -> None:
-        self.code = code
-        super().__init__(method, f'returned error code {code}')
 
 
 class _TimeoutTransport(xmlrpc.client.Transport):
@@ -106,7 +73,8 @@ class RpcClient:
         self.last_call_s = 0.0       # duration of the latest completed call
 
     def call(self, method: str, *params: Any) -> Any:
-        """The raw result of ``method(*params)``; raises an :class:`RpcError` subclass."""
+        """The raw result of ``method(*params)``; raises a subclass of
+        :class:`~fr5_bridge.errors.ControllerRpcError`."""
         with self._lock:
             self.calls += 1
             t0 = time.perf_counter()
@@ -123,7 +91,8 @@ class RpcClient:
                     xmlrpc.client.ResponseError) as exc:
                 self.failures += 1
                 self._transport.close()
-                raise RpcLinkError(method, f'{type(exc).__name__}: {exc}') from None
+                raise RpcLinkError(method, f'{type(exc).__name__}: {exc}',
+                                   refused=isinstance(exc, ConnectionRefusedError)) from None
             self.last_call_s = time.perf_counter() - t0
             return result
 

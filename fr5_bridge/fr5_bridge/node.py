@@ -39,8 +39,9 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
-from fr5_bridge.client import RpcCallError, RpcClient, RpcError, RpcFault, StateLink
+from fr5_bridge.client import RpcClient, StateLink
 from fr5_bridge.convert import deg_to_rad, pose_to_si
+from fr5_bridge.errors import ControllerRpcError, RpcCallError, RpcFault
 from fr5_bridge.params import BridgeParams
 from fr5_bridge.protocol import RobotState
 from fr5_bridge.servo import Health, ServoWatchdog, Transition
@@ -327,7 +328,7 @@ class Fr5BridgeNode(Node):
         if step.transition is Transition.START:
             try:
                 self.rpc.command('ServoMoveStart')
-            except RpcError as exc:
+            except ControllerRpcError as exc:
                 self._servo_failed(now_ns, exc)
                 return
             self._log.info('servo started')
@@ -339,10 +340,10 @@ class Fr5BridgeNode(Node):
                                  [1.0] * 6, [0.0] * 4, 0.0, 0.0, self.params.cmd_period_s,
                                  0.0, 0.0)
                 self.rpc_ok = True
-            except RpcError as exc:
+            except ControllerRpcError as exc:
                 self._servo_failed(now_ns, exc)
 
-    def _servo_failed(self, now_ns: int, exc: RpcError) -> None:
+    def _servo_failed(self, now_ns: int, exc: ControllerRpcError) -> None:
         self._rpc_error(exc)
         with self._core_lock:
             self.core.force_stop(now_ns, f'rpc: {exc}')
@@ -352,7 +353,7 @@ class Fr5BridgeNode(Node):
         self._send_stop()
         self._publish_status()
 
-    def _rpc_error(self, exc: RpcError) -> None:
+    def _rpc_error(self, exc: ControllerRpcError) -> None:
         self.rpc_errors += 1
         if not isinstance(exc, (RpcCallError, RpcFault)):
             self.rpc_ok = False     # timeout or broken connection: the link itself is in doubt
@@ -362,7 +363,7 @@ class Fr5BridgeNode(Node):
         for method in ('ServoMoveEnd', 'StopMotion'):
             try:
                 self.rpc.command(method)
-            except RpcError as exc:
+            except ControllerRpcError as exc:
                 self._rpc_error(exc)
                 self._log.error(f'{exc}', throttle_duration_sec=1.0)
 
@@ -401,7 +402,7 @@ class Fr5BridgeNode(Node):
                 self._wrench_from_ns = (time.monotonic_ns()
                                         + 2 * p.state_period_ms * 1_000_000)
                 self._log.info('F/T tared in the working pose (tare_at_start)')
-        except RpcError as exc:
+        except ControllerRpcError as exc:
             self._rpc_error(exc)
             text = f'activation failed at {exc}'
             if text != self._last_activation_error:
@@ -446,7 +447,7 @@ class Fr5BridgeNode(Node):
         self.activated = False
         try:
             self.rpc.command('RobotEnable', 0)
-        except RpcError as exc:
+        except ControllerRpcError as exc:
             self._rpc_error(exc)
             return False, str(exc)
         self._publish_status()
@@ -469,7 +470,7 @@ class Fr5BridgeNode(Node):
             return False, 'refused while servoing: stop (fr5/stop) and lift the probe first'
         try:
             self._tare_rpc()
-        except RpcError as exc:
+        except ControllerRpcError as exc:
             self._rpc_error(exc)
             return False, str(exc)
         return True, 'F/T sensor tared'
