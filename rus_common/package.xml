@@ -14,6 +14,7 @@
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>builtin_interfaces</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

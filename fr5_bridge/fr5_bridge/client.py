@@ -5,8 +5,9 @@
   are typed (:mod:`fr5_bridge.errors`, base :class:`~fr5_bridge.errors.ControllerRpcError`):
   :class:`RpcTimeout`, :class:`RpcFault` (XML-RPC faults such as -506 unknown method, -502 bad
   arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError`.
-- :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with exponential
-  back-off and hands every valid frame to a callback with its host monotonic receive time.
+- :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with the shared
+  link monitor's exponential back-off (:mod:`rus_common.link`) and hands every valid frame to a
+  callback with its host monotonic receive time.
 
 No ROS here; the node composes these with the pure cores.
 """
@@ -20,12 +21,14 @@ import threading
 import time
 import xmlrpc.client
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 from fr5_bridge.errors import RpcCallError, RpcFault, RpcLinkError, RpcTimeout
 from fr5_bridge.protocol import RobotState, StateFrameParser
+from rus_common.link import LinkMonitor
 
-__all__ = ['RpcCallError', 'RpcClient', 'RpcFault', 'RpcLinkError', 'RpcTimeout', 'StateLink']
+__all__ = ['LinkEvent', 'RpcCallError', 'RpcClient', 'RpcFault', 'RpcLinkError', 'RpcTimeout',
+           'StateLink']
 
 _log = logging.getLogger(__name__)
 
@@ -124,16 +127,27 @@ class RpcClient:
             self._transport.close()
 
 
+class LinkEvent(NamedTuple):
+    """A change of the state link, for the session: a session began (``up``), ended, or a
+    connect attempt failed (``refused``: nothing listens on the port)."""
+
+    t_ns: int
+    up: bool
+    refused: bool = False
+
+
 class StateLink:
     """Receive-only reader of the 20004 state push, in its own thread.
 
     Connects, shuts its write side (the client never sends on this port), feeds every received
     chunk to a :class:`StateFrameParser` and calls ``on_state(state, t_recv_ns)`` for each valid
     frame, ``t_recv_ns`` being ``time.monotonic_ns()`` right after ``recv`` returned. A refused
-    connection, EOF, error or ``stall_reconnect_s`` without a byte closes the socket and retries
-    after an exponential back-off from ``backoff_min_s`` to ``backoff_max_s``; the back-off resets
-    once a connection has delivered a valid frame. Exceptions raised by ``on_state`` are counted
-    and logged, never allowed to end the thread.
+    connection, EOF, error or ``stall_reconnect_s`` without a valid frame closes the socket; the
+    retries and their back-off (``backoff_min_s`` doubling to ``backoff_max_s``, back to the
+    minimum once a connection has delivered a valid frame) are the shared
+    :class:`rus_common.link.LinkMonitor`'s. ``on_event(text)`` gets a log line per change,
+    ``on_link(LinkEvent)`` every session start and end and every failed connect. Exceptions
+    raised by the callbacks are counted and logged, never allowed to end the thread.
     """
 
     def __init__(self, host: str, port: int,
@@ -141,24 +155,21 @@ class StateLink:
                  connect_timeout_s: float = 0.5, stall_reconnect_s: float = 1.0,
                  backoff_min_s: float = 0.1, backoff_max_s: float = 2.0,
                  on_event: Callable[[str], None] | None = None,
+                 on_link: Callable[[LinkEvent], None] | None = None,
                  recv_bytes: int = 65536) -> None:
         self.host, self.port = host, port
         self._on_state = on_state
         self._on_event = on_event or (lambda text: _log.info(text))
+        self._on_link = on_link or (lambda event: None)
         self.connect_timeout_s = connect_timeout_s
         self.stall_reconnect_s = stall_reconnect_s
-        self.backoff_min_s, self.backoff_max_s = backoff_min_s, backoff_max_s
+        self.monitor = LinkMonitor(stall_reconnect_s, backoff_min_s, backoff_max_s)
         self._recv_bytes = recv_bytes
         self.parser = StateFrameParser()
-        self.connected = False
-        self.connects = 0
-        self.connect_failures = 0
-        self.disconnects = 0
         self.bytes_received = 0
         self.callback_errors = 0
         self.last_state: RobotState | None = None
         self.last_recv_ns: int | None = None      # monotonic receive time of the newest valid frame
-        self._backoff_s = backoff_min_s
         self._stop = threading.Event()
         self._sock: socket.socket | None = None
         self._sock_lock = threading.Lock()
@@ -181,6 +192,23 @@ class StateLink:
         return max(0.0, (now_ns - self.last_recv_ns) * 1e-9)
 
     @property
+    def connected(self) -> bool:
+        """The socket is connected (valid frames may or may not be flowing)."""
+        return self.monitor.is_open
+
+    @property
+    def connects(self) -> int:
+        return self.monitor.opens
+
+    @property
+    def disconnects(self) -> int:
+        return self.monitor.disconnects
+
+    @property
+    def connect_failures(self) -> int:
+        return self.monitor.open_failures
+
+    @property
     def bad_frames(self) -> int:
         return self.parser.counters.bad_frames
 
@@ -195,76 +223,80 @@ class StateLink:
                 pass
             sock.close()
 
+    def _callback(self, fn: Callable, *args: Any) -> None:
+        try:
+            fn(*args)
+        except Exception as exc:  # contain callback bugs: the link must keep reading
+            self.callback_errors += 1
+            if self.callback_errors == 1 or self.callback_errors % 1000 == 0:
+                _log.error(f'state link callback raised {type(exc).__name__}: {exc} '
+                           f'({self.callback_errors} so far)')
+
+    def _log(self, line: str | None) -> None:
+        if line:
+            self._callback(self._on_event, f'state link {self.host}:{self.port}: {line}')
+
     def _run(self) -> None:
-        failures_in_row = 0
+        mon = self.monitor
         while not self._stop.is_set():
+            now = time.monotonic_ns()
+            if not mon.should_open(now):
+                self._stop.wait(mon.backoff.wait_s(now))
+                continue
             try:
                 sock = socket.create_connection((self.host, self.port),
                                                 timeout=self.connect_timeout_s)
             except OSError as exc:
-                self.connect_failures += 1
-                failures_in_row += 1
-                if failures_in_row == 1 or failures_in_row % 20 == 0:
-                    self._on_event(f'state link {self.host}:{self.port}: connect failed '
-                                   f'({exc}, {failures_in_row} in a row); retrying every '
-                                   f'<= {self.backoff_max_s:g} s')
-                self._wait_backoff()
+                mon.open_failed(now, str(exc))
+                n = mon.failures_in_row
+                if n == 1 or n % 20 == 0:
+                    self._log(f'connect failed ({exc}, {n} in a row); retrying every '
+                              f'<= {mon.backoff.max_ns * 1e-9:g} s')
+                self._callback(self._on_link, LinkEvent(
+                    now, False, isinstance(exc, ConnectionRefusedError)))
                 continue
-            failures_in_row = 0
             with self._sock_lock:
                 if self._stop.is_set():
                     sock.close()
                     return
                 self._sock = sock
-            self._serve(sock)
+            why = self._serve(sock)
             self._close_socket()
-            if self.connected:
-                self.connected = False
-                self.disconnects += 1
+            t_ns = time.monotonic_ns()
             if not self._stop.is_set():
-                self._wait_backoff()
+                self._log(mon.lost(t_ns, why))
+                self._callback(self._on_link, LinkEvent(t_ns, False))
+            else:
+                mon.lost(t_ns, why)
 
-    def _wait_backoff(self) -> None:
-        self._stop.wait(self._backoff_s)
-        self._backoff_s = min(self.backoff_max_s, self._backoff_s * 2.0)
-
-    def _serve(self, sock: socket.socket) -> None:
+    def _serve(self, sock: socket.socket) -> str:
+        """Read one connection until it ends; returns why it ended."""
         try:
             sock.shutdown(socket.SHUT_WR)
         except OSError:
             pass
         sock.settimeout(self.stall_reconnect_s)
         self.parser.reset()
-        self.connected = True
-        self.connects += 1
-        self._on_event(f'state link {self.host}:{self.port}: connected')
-        good = False
+        mon = self.monitor
+        t_ns = time.monotonic_ns()
+        self._log(mon.opened(t_ns))
+        self._callback(self._on_link, LinkEvent(t_ns, True))
         while not self._stop.is_set():
             try:
                 data = sock.recv(self._recv_bytes)
             except TimeoutError:
-                self._on_event(f'state link: no data for {self.stall_reconnect_s:g} s; '
-                               'reconnecting')
-                return
+                return f'no data for {self.stall_reconnect_s:g} s; reconnecting'
             except OSError as exc:
-                if not self._stop.is_set():
-                    self._on_event(f'state link: receive failed ({exc}); reconnecting')
-                return
+                return f'receive failed ({exc}); reconnecting'
             t_recv_ns = time.monotonic_ns()
             if not data:
-                self._on_event('state link: closed by the controller; reconnecting')
-                return
+                return 'closed by the controller; reconnecting'
             self.bytes_received += len(data)
             for state in self.parser.feed(data):
                 self.last_state = state
                 self.last_recv_ns = t_recv_ns
-                if not good:
-                    good = True
-                    self._backoff_s = self.backoff_min_s
-                try:
-                    self._on_state(state, t_recv_ns)
-                except Exception as exc:  # contain callback bugs: the link must keep reading
-                    self.callback_errors += 1
-                    if self.callback_errors == 1 or self.callback_errors % 1000 == 0:
-                        self._on_event(f'state callback raised {type(exc).__name__}: {exc} '
-                                       f'({self.callback_errors} so far)')
+                self._log(mon.data(t_recv_ns))
+                self._callback(self._on_state, state, t_recv_ns)
+            if mon.timed_out(t_recv_ns):
+                return f'no valid frame for {self.stall_reconnect_s:g} s; reconnecting'
+        return 'stopped'

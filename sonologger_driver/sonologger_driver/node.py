@@ -30,11 +30,12 @@ from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import Image, Imu
 
+from rus_common import link as linkstate
 from rus_common import qos
 from rus_common.images import mono8_image
+from rus_common.link import LinkMonitor
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
-from sonologger_driver import link as linkstate
 from sonologger_driver.board_emulator import EmulatorConfig
 from sonologger_driver.clock import HostClockMapper
 from sonologger_driver.frame_sources import (
@@ -46,7 +47,6 @@ from sonologger_driver.frame_sources import (
 )
 from sonologger_driver.fusion import Fusion6
 from sonologger_driver.imu import ImuPipeline, ImuReading
-from sonologger_driver.link import LinkMonitor
 from sonologger_driver.params import FRAME_SOURCE_NONE, SonologgerParams
 from sonologger_driver.transports import TransportConfig, TransportError, make_transport
 

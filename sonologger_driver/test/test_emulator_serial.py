@@ -11,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
+from rus_common.link import CONNECTED, DISCONNECTED, RECONNECTED, LinkMonitor
 from sonologger_driver.board_emulator import BoardEmulator, EmulatorConfig, Faults, MotionModel
 from sonologger_driver.imu import ImuPipeline
-from sonologger_driver.link import CONNECTED, DISCONNECTED, RECONNECTED, LinkMonitor
 from sonologger_driver.transports import (
     TRANSPORTS,
     PtyEmulatorTransport,
