@@ -11,11 +11,13 @@ Threads:
 - the **frame reader** (when ``frame_source`` is not ``none``) reads the source, paced at
   ``frame_rate_hz`` unless the device paces itself, and publishes ``us/image_raw``.
 - the **executor** publishes ``sonologger/status`` at ``status_rate_hz`` (the readers also
-  publish it on a change of link state).
+  publish it on a change of link state) and, on the same timer, re-reads the node clock
+  against the monotonic one.
 
 One host clock: the cores stamp in ``time.monotonic_ns`` (IMU: the device time mapped to it;
-frames: their receive time); each stamp is expressed on the node clock when it is published,
-as ``now_node - (now_monotonic - t_monotonic)``, so both streams share the node's clock.
+frames: their receive time); each stamp is put on the node clock with one offset (node clock
+minus monotonic, :class:`rus_common.stamps.ClockOffset`, changed only when the node clock
+really moves), and each topic's stamps only increase (:class:`rus_common.stamps.TopicStamps`).
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from rus_common.images import mono8_image
 from rus_common.link import LinkMonitor
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
+from rus_common.stamps import ClockOffset, TopicStamps, observe_clocks
 from sonologger_driver.board_emulator import EmulatorConfig
 from sonologger_driver.clock import HostClockMapper
 from sonologger_driver.frame_sources import (
@@ -52,7 +55,6 @@ from sonologger_driver.transports import TransportConfig, TransportError, make_t
 
 READ_TIMEOUT_S = 0.02
 FRAME_STALL_S = 5.0
-CLOCK_JUMP_NS = 10 ** 9           # the node clock went back this far: a jump, not jitter
 LEVELS = {linkstate.CONNECTED: DiagnosticStatus.OK, linkstate.RECONNECTED: DiagnosticStatus.OK,
           linkstate.CONNECTING: DiagnosticStatus.WARN, linkstate.WAITING: DiagnosticStatus.WARN,
           linkstate.DISCONNECTED: DiagnosticStatus.ERROR}
@@ -90,7 +92,10 @@ class SonologgerDriverNode(Node):
         self.frames_published = 0
         self.frame_errors = 0
         self.internal_errors = 0
-        self._last_imu_stamp_ns = 0
+        self.clock_offset = ClockOffset()
+        self.observe_clock()
+        self._imu_stamps = TopicStamps(self.clock_offset)
+        self._frame_stamps = TopicStamps(self.clock_offset)
         self._rate_mark = (time.monotonic_ns(), 0, 0)
         self._rates = (0.0, 0.0)
 
@@ -105,7 +110,7 @@ class SonologgerDriverNode(Node):
         self._status_pub = self.create_publisher(DiagnosticArray, 'sonologger/status',
                                                  qos.state_stream())
         self._status_lock = threading.Lock()
-        self.create_timer(1.0 / p.status_rate_hz, self.publish_status)
+        self.create_timer(1.0 / p.status_rate_hz, self._on_status_timer)
 
         self._stop = threading.Event()
         self._threads = [threading.Thread(target=self._imu_loop, name='sonologger_imu',
@@ -120,10 +125,14 @@ class SonologgerDriverNode(Node):
             t.start()
 
     # ================================================================== clock
-    def _stamp(self, t_mono_ns: int):
-        now = self.get_clock().now()
-        return Time(nanoseconds=now.nanoseconds - (time.monotonic_ns() - t_mono_ns),
-                    clock_type=now.clock_type).to_msg()
+    def observe_clock(self) -> None:
+        """Re-read the node clock against the monotonic one (executor thread, and at start)."""
+        clock = self.get_clock()
+        observe_clocks(self.clock_offset, lambda: clock.now().nanoseconds)
+
+    def _stamp(self, stamps: TopicStamps, t_mono_ns: int):
+        return Time(nanoseconds=stamps.ros_ns(t_mono_ns),
+                    clock_type=self.get_clock().clock_type).to_msg()
 
     # ================================================================== IMU reader thread
     def _imu_loop(self) -> None:
@@ -177,18 +186,10 @@ class SonologgerDriverNode(Node):
             self._event(event, 'imu', log=False)
 
     def _publish_imu(self, readings: list[ImuReading]) -> None:
-        now = self.get_clock().now()
-        shift = now.nanoseconds - time.monotonic_ns()
         frame_id = self.params.imu_frame_id
         for r in readings:
-            # The two clock reads behind ``shift`` jitter by microseconds from batch to batch;
-            # stamps a few microseconds apart (the clock estimate's first samples) must not swap.
-            t_ns = r.t_ns + shift
-            if self._last_imu_stamp_ns - CLOCK_JUMP_NS < t_ns <= self._last_imu_stamp_ns:
-                t_ns = self._last_imu_stamp_ns + 1      # (a real jump of the node clock passes)
-            self._last_imu_stamp_ns = t_ns
             msg = Imu()
-            msg.header.stamp = Time(nanoseconds=t_ns, clock_type=now.clock_type).to_msg()
+            msg.header.stamp = self._stamp(self._imu_stamps, r.t_ns)
             msg.header.frame_id = frame_id
             q = msg.orientation
             q.w, q.x, q.y, q.z = r.quaternion
@@ -250,7 +251,8 @@ class SonologgerDriverNode(Node):
             self._event(link.data(frame.t_ns), 'frames')
 
     def _publish_frame(self, frame: Frame) -> None:
-        self._image_pub.publish(mono8_image(frame.image, self._stamp(frame.t_ns),
+        self._image_pub.publish(mono8_image(frame.image, self._stamp(self._frame_stamps,
+                                                                     frame.t_ns),
                                             self.params.image_frame_id))
         self.frames_published += 1
 
@@ -303,6 +305,10 @@ class SonologgerDriverNode(Node):
         s.values = [KeyValue(key=k, value=v if isinstance(v, str) else json.dumps(v))
                     for k, v in values.items()]
         return s
+
+    def _on_status_timer(self) -> None:
+        self.observe_clock()
+        self.publish_status()
 
     def publish_status(self) -> None:
         with self._status_lock:
