@@ -32,9 +32,8 @@ import zstandard
 
 from rus_bag import records as rec
 from rus_bag.errors import BagError
-from rus_bag.layout import bag_files, normalize_topic
+from rus_bag.layout import USER_METADATA, bag_files, normalize_topic
 from rus_bag.msgdefs import split_type
-from rus_bag.writer import USER_METADATA
 
 log = logging.getLogger('rus_bag')
 
@@ -127,7 +126,9 @@ class McapScan:
         self.statistics: dict[int, int] | None = None
         self.complete = False
         self.problem = ''
+        self.notes: list[str] = []
         self.valid_bytes = 0
+        self._summary_records: list[tuple[int, bytes]] = []
         try:
             with open(path, 'rb') as f:
                 self.size = os.fstat(f.fileno()).st_size
@@ -196,10 +197,11 @@ class McapScan:
                     t = rec.MESSAGE_HEAD.unpack(content)[2]
                     self.groups.append(_Group(t, t, len(self.groups), body, length, None,
                                               length, 0, False))
-                elif op == rec.OP_SCHEMA:
-                    self.add_schema(f.read(length))
-                elif op == rec.OP_CHANNEL:
-                    self.add_channel(f.read(length))
+                elif op in (rec.OP_SCHEMA, rec.OP_CHANNEL):
+                    content = f.read(length)
+                    if in_summary:
+                        self._summary_records.append((op, content))
+                    (self.add_schema if op == rec.OP_SCHEMA else self.add_channel)(content)
                 elif op == rec.OP_METADATA:
                     key, items = rec.parse_metadata(f.read(length))
                     self.metadata[key] = items
@@ -208,7 +210,8 @@ class McapScan:
                 elif op == rec.OP_DATA_END:
                     in_summary = True
                 elif op == rec.OP_FOOTER:
-                    rec.parse_footer(f.read(length))
+                    summary_start, _, crc = rec.parse_footer(f.read(length))
+                    self._trust_summary(f, summary_start, body + 16, crc)
                     f.seek(body + length)
                     tail = f.read(len(rec.MAGIC))
                     if tail != rec.MAGIC:
@@ -226,6 +229,35 @@ class McapScan:
                 return
             pos = body + length
             f.seek(pos)
+
+    def _trust_summary(self, f: BinaryIO, summary_start: int, crc_end: int, crc: int) -> None:
+        """Schema and channel records outside chunks carry no CRC of their own; the summary's
+        copies are covered by the footer's CRC. When it checks out, a data-section record that
+        differs from the summary's (a damaged topic name or type) is replaced by it."""
+        if not crc or not self._summary_records or not 0 < summary_start < crc_end:
+            return
+        f.seek(summary_start)
+        if zlib.crc32(f.read(crc_end - summary_start)) != crc:
+            self.notes.append(f'{self.path}: the summary fails its CRC; its schema and channel '
+                              'records were not used to check the data section')
+            return
+        schemas, channels = dict(self.schemas), dict(self.channels)
+        for op, content in self._summary_records:
+            if op == rec.OP_SCHEMA:
+                sc = rec.parse_schema(content)
+                if sc.encoding in ('ros2msg', 'ros2idl', ''):
+                    schemas[sc.id] = sc.name
+        for op, content in self._summary_records:
+            if op == rec.OP_CHANNEL:
+                c = rec.parse_channel(content)
+                channels[c.id] = _Channel(c.id, c.topic, schemas.get(c.schema_id, ''),
+                                          c.metadata)
+        fixed = sorted(cid for cid, ch in channels.items() if self.channels.get(cid) != ch)
+        fixed += sorted(sid for sid, name in schemas.items() if self.schemas.get(sid) != name)
+        if fixed:
+            self.notes.append(f'{self.path}: {len(fixed)} damaged schema/channel record(s) in '
+                              "the data section replaced by the summary's (CRC-checked) copies")
+        self.schemas, self.channels = schemas, channels
 
     def _partial_chunk(self, f: BinaryIO, body: int, pos: int) -> None:
         f.seek(body)
@@ -337,6 +369,7 @@ class BagReader:
         """The last (or current) pass of :meth:`messages`."""
         r = self._run
         problems = [s.problem for s in self.scans if s.problem]
+        problems += [n for s in self.scans for n in s.notes]
         return ReadReport(
             messages=r.messages, truncated=self.truncated or r.corrupt > 0,
             error='; '.join([*problems, *r.notes]), last_log_time_ns=r.last,

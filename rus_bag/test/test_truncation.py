@@ -87,6 +87,21 @@ def test_damaged_bytes_raise_nothing_but_bag_error(full_bag, tmp_path, flips) ->
     assert reader.report.messages == len(got)
 
 
+def test_a_damaged_channel_record_is_replaced_by_the_summarys(full_bag, tmp_path) -> None:
+    """Channel records before the chunks carry no CRC: a flipped byte in a topic name (found by
+    the fuzz test above, 22 of 30,243 single-byte flips of the uncompressed bag) gave messages
+    on '/uopic_0'. The summary's copy is covered by the footer's CRC and wins."""
+    data, _ = full_bag
+    at = data.index(b'topic_0')
+    damaged = bytearray(data)
+    damaged[at] ^= 1
+    (tmp_path / 'bad.mcap').write_bytes(bytes(damaged))
+    reader = BagReader(tmp_path / 'bad.mcap')
+    got = list(reader.messages())
+    assert len(got) == N and {m.topic for m in got} == {'/topic_0', '/topic_1', '/topic_2'}
+    assert 'replaced by the summary' in reader.report.error
+
+
 @pytest.mark.parametrize('bit', [62, 48, 27])
 def test_a_chunk_header_with_a_wrong_start_time_still_reads_in_order(full_bag, tmp_path,
                                                                      bit) -> None:
