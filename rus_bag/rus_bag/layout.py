@@ -18,6 +18,7 @@ from rus_bag.errors import BagError
 METADATA_FILE = 'metadata.yaml'
 METADATA_VERSION = 9
 ROS_DISTRO = 'jazzy'
+USER_METADATA = 'rus_bag'          # name of the MCAP metadata record of the writer's user pairs
 
 
 def normalize_topic(topic: str) -> str:

@@ -31,6 +31,7 @@ from rclpy.serialization import serialize_message
 from rus_bag import records as rec
 from rus_bag.errors import BagError
 from rus_bag.layout import (
+    USER_METADATA,
     TopicRecord,
     mcap_name,
     metadata_document,
@@ -44,7 +45,6 @@ from rus_bag.qos_meta import dump_profiles, dump_profiles_yaml
 
 PROFILE = 'ros2'
 LIBRARY = 'rus_bag 0.1.0'
-USER_METADATA = 'rus_bag'
 DEFAULT_CHUNK_DURATION_NS = 500_000_000
 DEFAULT_CHUNK_BYTES = 4 * 1024 * 1024
 COMPRESSIONS = ('zstd', 'lz4', 'none')
