@@ -18,6 +18,7 @@ from rus_bag.errors import BagError
 METADATA_FILE = 'metadata.yaml'
 METADATA_VERSION = 9
 ROS_DISTRO = 'jazzy'
+COMPRESSIONS = ('zstd', 'lz4', 'none')   # chunk compressions the writer offers
 USER_METADATA = 'rus_bag'          # name of the MCAP metadata record of the writer's user pairs
 
 

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from rus_bag.layout import COMPRESSIONS
 from rus_common.schema import ParameterValueError, param, validate
 
-COMPRESSIONS = ('zstd', 'lz4', 'none')
 # The recorder's preset for a Sonologger session (also in config/bag_recorder.yaml).
 SONOLOGGER_SESSION_TOPICS = 'sonologger/imu,us/image_raw,us/features,us/mask'
 

@@ -31,6 +31,7 @@ from rclpy.serialization import serialize_message
 from rus_bag import records as rec
 from rus_bag.errors import BagError
 from rus_bag.layout import (
+    COMPRESSIONS,
     USER_METADATA,
     TopicRecord,
     mcap_name,
@@ -47,7 +48,6 @@ PROFILE = 'ros2'
 LIBRARY = 'rus_bag 0.1.0'
 DEFAULT_CHUNK_DURATION_NS = 500_000_000
 DEFAULT_CHUNK_BYTES = 4 * 1024 * 1024
-COMPRESSIONS = ('zstd', 'lz4', 'none')
 _MAX_U64 = 2**64 - 1
 
 
