@@ -23,4 +23,6 @@ dimc_controller:
       - 0.04
       corrective_fraction_above: 0.92
       estimator: 'rus_dataset analyze: axis = argmax |Spearman rho(theta_i, dx)|,
-        sign = sign(rho), dead band = step-from-chance MLE'
+        sign = sign(rho), dead band = posterior mean of the hinge-exponential onset
+        of the corrective fraction (flat priors on d, rise s and step A; 90 % credible
+        interval)'
