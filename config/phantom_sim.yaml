@@ -4,7 +4,7 @@ phantom_sim:
   ros__parameters:
     scene: force_bench            # force_bench | bladder_phantom
     seed: 0                       # F/T bias and noise of this session
-    syringe_schedule: ''          # scenario YAML (path or a file in sim_phantom/scenarios/)
+    syringe_schedule: ''          # scenario YAML (path or a file in sim_phantom/sim_phantom/scenarios/)
     host: 127.0.0.1               # the emulator binds loopback unless told otherwise
     rpc_port: 20003
     state_port: 20004

@@ -91,8 +91,8 @@ DEAD_BAND_TOL_30 = 0.025
 """The dead band at 30 sessions (~180-250 gate-valid moves): the posterior-mean estimator's SD
 there is ~0.009 even on the generator's true sign-match labels (README: bias and SD against the
 number of sessions), so +-0.01 is a coin flip at this size; +-0.025 is ~2.5 SD. The +-0.01 claim
-is checked at the paper's size: ``benchmarks/blind_recovery.py`` (three ground truths, 268
-sessions each) and, when ``build/demo_corpus`` exists, the two full-corpus tests below."""
+is checked at the paper's size by ``benchmarks/blind_recovery.py`` (three ground truths, 268
+sessions each, with the truth-label dead band and the paper's counts)."""
 
 
 @pytest.mark.timeout(900)

@@ -230,7 +230,7 @@ class World:
             'surface_lift_m': float(self.model.qpos_spring[self._ph_q]),
             'syringe_volume_ml': float(self.syringe.volume_ml(self.t_ns)),
             'tcp_x_m': float(tcp[0]), 'tcp_y_m': float(tcp[1]), 'tcp_z_m': float(tcp[2]),
-            # probe travel past the unloaded surface: the paper's indentation (Fig. 7d)
+            # probe travel past the unloaded surface: the paper's indentation (Fig. 5d)
             'indentation_m': max(0.0, rest_z - float(tcp[2])),
         }
 

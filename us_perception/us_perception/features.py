@@ -1,6 +1,7 @@
 """Mask features (what DIMC reads) and the plausibility gate.
 
-Conventions (docs/architecture.md §3): on the sector image, area = mask pixels / sector pixels;
+Conventions (docs/architecture.md, the us/features row): on the sector
+image, area = mask pixels / sector pixels;
 dx = (centroid column - image centre column) / image width, positive rightward (the probe's +x);
 largest-component fraction = pixels of the largest 8-connected component / mask pixels.
 

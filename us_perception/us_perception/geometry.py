@@ -5,7 +5,8 @@ surface, the last row at ``depth_m``), columns = beams from the probe's -x side 
 
 Sector image: square pixels of ``pixel_m``, x (lateral, +right) along columns and depth along rows.
 Column (W - 1) / 2 is the probe axis (x = 0), so dx = (centroid column - (W - 1) / 2) / W is the
-lateral offset as a fraction of the image width (docs/architecture.md §3). Row 0 lies at the
+lateral offset as a fraction of the image width (docs/architecture.md, us/features).
+Row 0 lies at the
 height of the outermost beams' first sample (the top corners of the sector); the image is as wide
 as the sector at full depth. Pixels outside the sector are 0 and excluded by ``sector_mask``.
 """

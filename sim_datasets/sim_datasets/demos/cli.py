@@ -17,7 +17,7 @@ from sim_datasets.demos.params import DemoConfigError, load_scenario
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='demo_generator', description=__doc__.split('\n')[0])
     ap.add_argument('--scenario', default='demo_paper',
-                    help='scenario name in sim_phantom/scenarios (demo_*.yaml) or a YAML path')
+                    help='scenario name in sim_datasets/scenarios (demo_*.yaml) or a YAML path')
     ap.add_argument('--out', required=True, help='corpus directory to create')
     ap.add_argument('--sessions', type=int, default=None, help='default: as the scenario (268)')
     ap.add_argument('--seed', type=int, default=None, help='default: as the scenario')
