@@ -43,7 +43,7 @@ def test_scene_compiles_and_steps(scene):
 
 
 @pytest.mark.parametrize('scene', sorted(SCENES))
-def test_pressing_into_each_scene_raises_no_mujoco_warning(scene):
+def test_pressing_into_each_scene_raises_no_mujoco_warning(scene, tmp_path, monkeypatch):
     """MuJoCo reports instability (a reset on bad accelerations), full contact or constraint
     buffers and bad inertia only through its warning counters: none may fire while the probe
     is pressed 4 mm into the scene and held, nor does a bad control go unnoticed."""
@@ -53,6 +53,7 @@ def test_pressing_into_each_scene_raises_no_mujoco_warning(scene):
     w.step(3.0)
     assert w.truth()['contact_force_n'] > 0.5
     assert w.warnings() == {}
+    monkeypatch.chdir(tmp_path)                     # MuJoCo logs warnings to ./MUJOCO_LOG.TXT
     w.data.ctrl[0] = np.nan                         # the counter is real: a NaN control fires it
     w.step(0.01)
     assert 'mjWARN_BADCTRL' in w.warnings()
