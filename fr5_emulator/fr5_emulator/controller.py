@@ -180,6 +180,7 @@ class Fr5Controller:
         self.state_period_ms = int(state_period_ms)
         self._boot_state_period_ms = self.state_period_ms
         self.power_cycles = 0
+        self.power_cycle_ns: int | None = None
         self.controller_ip = '192.168.58.2'
         self.calls: deque[RpcCall] = deque(maxlen=10000)
 
@@ -407,6 +408,7 @@ class Fr5Controller:
             self._com_lost_since = {0: None, 3: None}
             self._seg_ended_ns = None
             self.power_cycles += 1
+            self.power_cycle_ns = self._clock_ns()     # calls after this reached the new boot
 
     def inject_fault(self, main: int, sub: int) -> None:
         """Latch an error (main, sub) until ResetAllError; motion stops."""

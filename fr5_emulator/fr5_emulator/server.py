@@ -288,14 +288,24 @@ class Fr5Emulator:
             t.join(timeout=2.0)
         self._threads.clear()
 
-    def restart(self, downtime_s: float = 0.2) -> None:
-        """Emulate a controller reboot: every connection drops, the ports refuse connections
-        for ``downtime_s``, then the controller serves again on the same ports in its start-up
-        state (:meth:`Fr5Controller.power_cycle`: F/T zero, tools, servo counter lost) with
-        ``frame_cnt`` from 0. The arm and its F/T sensor are untouched. Blocks for the downtime.
+    def restart(self, downtime_s: float = 0.2, *, refuse: bool = True) -> None:
+        """Emulate a controller reboot: every connection drops, then the controller serves
+        again on the same ports in its start-up state (:meth:`Fr5Controller.power_cycle`: F/T
+        zero, tools, servo counter lost) with ``frame_cnt`` from 0. With ``refuse`` the ports
+        refuse connections for ``downtime_s`` (blocking that long); without, they never stop
+        listening (a reboot faster than any reconnect attempt). The arm and its F/T sensor are
+        untouched.
         """
         if not self._started:
             raise RuntimeError('not started')
+        if not refuse:
+            with self.controller.lock:
+                self.controller.power_cycle()
+                self.packer.frame_cnt = 0
+            if self._rpc is not None:
+                self._rpc.close_connections()
+            self._drop_state_clients()
+            return
         self.stop()
         self.controller.power_cycle()
         self.packer.frame_cnt = 0
