@@ -10,7 +10,8 @@ A state frame is little-endian and packed::
 
 ``checksum`` is the sum of every preceding byte, header included, modulo 65536. The first 582
 bytes are the same in every firmware layout since 2024 and hold everything the bridge decodes;
-``rbtEnableState`` (offset 771) is read only when the frame is long enough.
+``rbtEnableState`` (offset 771) and ``servoJCmdNum`` (offset 1230, the controller's servo command
+counter, which only a controller restart resets) are read only when the frame is long enough.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ FRAME_3_9_4_BYTES = 1236            # robot software 3.8.7 - 3.9.4, data_len 122
 # a data_len beyond this is a corrupted length field, not a newer firmware.
 MAX_FRAME_BYTES = 4096
 RBT_ENABLE_STATE_OFFSET = 771
+SERVO_CMD_NUM_OFFSET = 1230
 
 # Field offsets in the frame (bytes from the header), from the 3.8.7-3.9.4 layout.
 _FIELDS: dict[str, tuple[int, str]] = {
@@ -75,7 +77,8 @@ class RobotState:
     ``tcp_pose`` / ``flange_pose``: x, y, z [mm], rx, ry, rz [deg] in the base frame, with
     R = Rz(rz) Ry(ry) Rx(rx). ``ft``: ``ft_sensor_data`` in the frame chosen by FT_SetRCS
     (the bridge selects the tool frame), after the controller's tare; ``ft_raw``: the sensor's
-    own, uncompensated reading. ``enable_state`` is ``None`` for frames shorter than 775 bytes.
+    own, uncompensated reading. ``enable_state`` is ``None`` for frames shorter than 775 bytes,
+    ``servo_cmd_count`` (servoJCmdNum) for frames shorter than 1236 bytes.
     """
 
     frame_cnt: int = 0
@@ -100,6 +103,7 @@ class RobotState:
     safety_stop0: bool = False
     safety_stop1: bool = False
     enable_state: int | None = None
+    servo_cmd_count: int | None = None
 
     @property
     def faulted(self) -> bool:
@@ -126,6 +130,8 @@ def decode_frame(frame: bytes | bytearray | memoryview) -> RobotState:
         values[name] = bool(values[name])
     if len(frame) >= RBT_ENABLE_STATE_OFFSET + 4 + 2:
         values['enable_state'] = _I32.unpack_from(frame, RBT_ENABLE_STATE_OFFSET)[0]
+    if len(frame) >= SERVO_CMD_NUM_OFFSET + 4 + 2:
+        values['servo_cmd_count'] = _I32.unpack_from(frame, SERVO_CMD_NUM_OFFSET)[0]
     return RobotState(**values)
 
 
@@ -147,6 +153,8 @@ def encode_frame(state: RobotState, frame_bytes: int | None = None) -> bytes:
             st.pack_into(buf, off, int(v))
     if state.enable_state is not None and size >= RBT_ENABLE_STATE_OFFSET + 6:
         _I32.pack_into(buf, RBT_ENABLE_STATE_OFFSET, state.enable_state)
+    if state.servo_cmd_count is not None and size >= SERVO_CMD_NUM_OFFSET + 6:
+        _I32.pack_into(buf, SERVO_CMD_NUM_OFFSET, state.servo_cmd_count)
     _U16.pack_into(buf, size - 2, checksum(buf[:size - 2]))
     return bytes(buf)
 

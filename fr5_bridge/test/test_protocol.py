@@ -49,6 +49,7 @@ def test_offsets_follow_the_reference_layout() -> None:
     frame[559] = 1                                                  # collisionState
     frame[565] = 1                                                  # safety_stop1_state
     struct.pack_into('<i', frame, 771, 1)                           # rbtEnableState
+    struct.pack_into('<i', frame, 1230, 4711)                       # servoJCmdNum
     s = decode_frame(_fix_checksum(frame))
     assert (s.frame_cnt, s.program_state, s.robot_state, s.main_code, s.sub_code,
             s.robot_mode) == (7, 2, 2, 1, 22, 1)
@@ -58,17 +59,18 @@ def test_offsets_follow_the_reference_layout() -> None:
     assert s.ft == (0.1, 0.2, 0.3, 0, 0, 0)
     assert s.ft_active and s.estop and s.motion_done and s.collision
     assert s.safety_stop1 and not s.safety_stop0 and s.safety_stop and s.faulted
-    assert s.enable_state == 1
+    assert s.enable_state == 1 and s.servo_cmd_count == 4711
 
 
 @pytest.mark.parametrize('size', [MIN_FRAME_BYTES, 777, 900, 960, 1184, FRAME_3_9_4_BYTES, 2073])
 def test_every_layout_size_from_the_common_prefix_up_decodes(size: int) -> None:
-    s = _state(3)
+    s = _state(3, servo_cmd_count=12)
     p = StateFrameParser()
     (out,) = p.feed(encode_frame(s, size))
     assert out.joints_deg == s.joints_deg and out.ft == s.ft and out.frame_bytes == size
-    # rbtEnableState (offset 771) exists only in frames that reach past it.
+    # rbtEnableState (offset 771) and servoJCmdNum (1230) exist only in frames that reach them.
     assert out.enable_state == (1 if size >= 777 else None)
+    assert out.servo_cmd_count == (12 if size >= FRAME_3_9_4_BYTES else None)
     assert p.counters.by_size == {size: 1}
 
 
