@@ -15,7 +15,9 @@ step to ``max_step_delta_mm`` / ``max_step_delta_deg`` (an acceleration cap).
 Watchdog: the bridge servos only while every condition holds. The first failing condition, in the
 order of :meth:`ServoWatchdog.blocker`, is the reason; on the transition the node sends
 ServoMoveEnd and StopMotion. It resumes (ServoMoveStart) only when nothing blocks: link good,
-controller healthy and activated, and a fresh command newer than the stop.
+controller healthy and activated, and a fresh command newer than the stop. The link and
+controller conditions are the functions :func:`link_problem` and :func:`controller_problem`,
+which the session core (:mod:`fr5_bridge.session`) applies too, to end and re-open a session.
 """
 
 from __future__ import annotations
@@ -71,6 +73,27 @@ class Step(NamedTuple):
     increment: Vec6               # [mm, mm, mm, deg, deg, deg] in the tool (probe) frame
     transition: Transition
     reason: str                   # why servo is not active ('' while servoing)
+
+
+def link_problem(h: Health, limits: ServoLimits) -> str:
+    """Why the state link is not good enough to servo on ('' when it is)."""
+    if not h.link_connected:
+        return 'state_link_lost'
+    if h.state_age_s > limits.state_timeout_s:
+        return 'state_stale'
+    return ''
+
+
+def controller_problem(h: Health) -> str:
+    """Why the controller reports itself unable to move ('' when it does not): the e-stop, a
+    safety stop input, a fault code."""
+    if h.estop:
+        return 'estop'
+    if h.safety_stop:
+        return 'safety_stop'
+    if h.main_code != 0:
+        return f'controller_fault {h.main_code}/{h.sub_code}'
+    return ''
 
 
 def twist_to_increment(twist: Sequence[float], cmd_period_s: float) -> Vec6:
@@ -132,18 +155,14 @@ class ServoWatchdog:
         lim = self.limits
         if h.held:
             return h.held
-        if not h.link_connected:
-            return 'state_link_lost'
-        if h.state_age_s > lim.state_timeout_s:
-            return 'state_stale'
+        problem = link_problem(h, lim)
+        if problem:
+            return problem
         if not h.rpc_ok:
             return 'rpc_error'
-        if h.estop:
-            return 'estop'
-        if h.safety_stop:
-            return 'safety_stop'
-        if h.main_code != 0:
-            return f'controller_fault {h.main_code}/{h.sub_code}'
+        problem = controller_problem(h)
+        if problem:
+            return problem
         if not h.enabled:
             return 'robot_disabled'
         if not h.activated:
