@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
 from fr5_bridge.servo import ServoLimits
+from fr5_bridge.session import SessionConfig
 from rus_common.safety_limits import HARD_MAX_ANGULAR_SPEED_DEG_S, HARD_MAX_LINEAR_SPEED_MM_S
 from rus_common.schema import ParameterValueError, param, validate
 
@@ -116,3 +117,8 @@ class BridgeParams:
     def servo_limits(self) -> ServoLimits:
         names = {f.name for f in dataclasses.fields(ServoLimits)}
         return ServoLimits(**{n: getattr(self, n) for n in names})
+
+    def session_config(self) -> SessionConfig:
+        return SessionConfig(tool_id=self.tool_id, tool_coord=tuple(self.tool_coord),
+                             state_period_ms=self.state_period_ms,
+                             tare_at_start=self.tare_at_start, auto_enable=self.auto_enable)

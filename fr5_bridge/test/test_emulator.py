@@ -15,7 +15,8 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool, Trigger
 
 from fr5_bridge.convert import rpy_deg_to_quaternion
-from fr5_bridge.node import HELD_ESTOP, Fr5BridgeNode
+from fr5_bridge.node import Fr5BridgeNode
+from fr5_bridge.session import HELD_ESTOP, HELD_RESTART, RESTART_MAIN_CODE
 from fr5_emulator import server as emulator
 from fr5_emulator.arm import KinematicArm
 from fr5_emulator.controller import Fr5Controller
@@ -336,3 +337,58 @@ def test_start_up_tare_comes_before_the_first_wrench(rig, tare_at_start) -> None
     else:
         assert heaviest == pytest.approx(2.94)
         assert not [c for c in r.ctrl.calls if c[0] == 'FT_SetZero']
+
+
+RAW_BIAS = (0.0, 0.0, 3.0, 0.0, 0.0, 0.0)     # a +3 N raw F/T bias the tare removes
+
+
+@pytest.mark.parametrize('refuse', [True, False], ids=['ports_refuse', 'instant_reboot'])
+def test_a_restarted_controller_holds_motion_and_wrench_until_retare_and_enable(
+        rig, refuse: bool) -> None:
+    # The controller reboots: connections drop, (the ports refuse for a while,) it comes back
+    # without the F/T zero. The bridge must not publish the untared 3 N as contact force, nor
+    # move, until the operator re-tares (in the air) and enables. Without a refusal to see,
+    # the bridge has only the fresh state to go by (servo counter back, tool frame forgotten).
+    import threading
+
+    r = rig(ft_model=lambda _flange: np.array(RAW_BIAS))
+    r.start_servo()
+    assert r.spin(lambda: len(r.wrenches) > 10, 2.0)
+    assert abs(r.wrenches[-1].wrench.force.z) < 1e-6            # tared: 0.000 N
+    connects = r.node.link.connects
+    n_wrench = len(r.wrenches)
+    reboot = threading.Thread(target=r.emu.restart, args=(0.3,), kwargs=dict(refuse=refuse))
+    reboot.start()
+    assert r.spin(lambda: not reboot.is_alive(), 5.0)
+    assert r.ctrl.power_cycles == 1
+
+    def since_boot() -> list[str]:
+        return [c.name for c in list(r.ctrl.calls) if c.t_ns > r.ctrl.power_cycle_ns]
+    assert r.spin(lambda: r.node.link.connects > connects, 3.0)
+    r.wait(1.0)                                   # time enough to re-activate and servo
+    after = r.wrenches[n_wrench:]
+    assert not [w for w in after if abs(w.wrench.force.z) > 0.5], \
+        f'{len(after)} wrenches after the restart, max |Fz| ' \
+        f'{max(abs(w.wrench.force.z) for w in after):.3f} N (the zero was lost)'
+    since = since_boot()
+    assert 'ServoCart' not in since and 'ServoMoveStart' not in since, since
+    assert 'RobotEnable' not in since, since        # no re-activation without consent
+    assert not r.servoing()
+    assert r.node.core.reason == HELD_RESTART
+    assert r.spin(lambda: r.status and r.status[-1].main_code == RESTART_MAIN_CODE, 1.0)
+    assert not r.status[-1].servo_active
+    assert len(r.node.alarms) == 1 and 'restart detected' in r.node.alarms[0]
+    assert ('refused' in r.node.alarms[0]) == refuse, r.node.alarms
+    # Consent alone is not enough: the zero must be re-taken first.
+    refused = r.call(SetBool, 'fr5/enable', SetBool.Request(data=True))
+    assert not refused.success and 'fr5/tare' in refused.message
+    r.wait(0.3)
+    assert not r.servoing() and 'ServoCart' not in since_boot()
+    assert r.call(Trigger, 'fr5/tare', Trigger.Request()).success     # probe in the air
+    n_wrench = len(r.wrenches)
+    assert r.spin(lambda: len(r.wrenches) > n_wrench + 10, 2.0)
+    assert all(abs(w.wrench.force.z) < 1e-6 for w in r.wrenches[n_wrench:])
+    assert not r.servoing()                       # tared, but not yet enabled
+    assert r.call(SetBool, 'fr5/enable', SetBool.Request(data=True)).success
+    assert r.spin(r.servoing, 2.0)
+    assert r.spin(lambda: r.status[-1].main_code == 0 and r.status[-1].servo_active, 1.0)

@@ -50,3 +50,39 @@ def test_bad_commands_are_counted_and_nothing_moves(in_process, spin) -> None:
     assert not node.status().connected and not node.activated
     result = node.set_parameters([Parameter('max_step_mm', value=0.01)])[0]
     assert not result.successful                    # safety-relevant values are read-only
+
+
+def test_state_stamps_only_increase_even_for_frames_of_one_receive(in_process, spin) -> None:
+    # Frames parsed from one recv share their receive time. Each was stamped by reading the
+    # node clock and the monotonic clock again, so their stamps came out in the order of those
+    # reads' jitter: ft/wrench stamps went backwards. Now: one offset, stamps that increase.
+    import time
+
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+
+    from fr5_bridge.protocol import RobotState
+
+    node, probe, ex = in_process(lambda: Fr5BridgeNode(parameter_overrides=[
+        *NOWHERE, Parameter('tare_at_start', value=False)]))
+    got: dict[str, list[int]] = {'ft/wrench': [], 'fr5/joint_states': []}
+
+    def keep(topic):
+        return lambda m: got[topic].append(m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec)
+    probe.create_subscription(WrenchStamped, 'ft/wrench', keep('ft/wrench'), qos.sensor())
+    probe.create_subscription(JointState, 'fr5/joint_states', keep('fr5/joint_states'),
+                              qos.sensor())
+    assert spin(ex, lambda: node.count_subscribers('ft/wrench') > 0, 5.0)
+    state = RobotState(ft=(0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
+    for _ in range(60):
+        t_recv = time.monotonic_ns()
+        for _ in range(4):                                 # one recv, four frames
+            node._on_state(state, t_recv)
+        spin(ex, lambda: False, 0.004)
+    spin(ex, lambda: False, 0.2)
+    for topic, stamps in got.items():
+        assert len(stamps) > 50, topic
+        back = sum(1 for a, b in zip(stamps, stamps[1:], strict=False) if b <= a)
+        assert back == 0, f'{topic}: {back} of {len(stamps) - 1} stamps not after the previous'
+        now = node.get_clock().now().nanoseconds
+        assert 0 <= now - stamps[-1] < 10 ** 9             # on the node clock
