@@ -52,14 +52,16 @@ def test_stamps_increase_for_increasing_monotonic_inputs_whatever_the_jitter(fir
             m.observe(off, a, b)
             continue
         for _ in range(a):
+            held = topic.held
             t = topic.ros_ns(m.now)
             stamps.append(t)
-            if off.bracket_ns <= off.max_bracket_ns:
+            if off.bracket_ns <= off.max_bracket_ns and topic.held == held:
                 errors.append(abs(t - (m.now + OFFSET)))
         m.now += b
     assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
-    # Accurate to half the widest trusted bracket (plus 1 ns per sample held behind another).
-    assert all(e <= off.max_bracket_ns // 2 + len(stamps) for e in errors)
+    # A stamp not held back behind the previous one is accurate to half the widest trusted
+    # bracket (a held one is the previous stamp + 1 ns: order first).
+    assert all(e <= off.max_bracket_ns // 2 + 1 for e in errors)
 
 
 def test_the_old_conversion_swaps_samples_of_one_batch_and_this_one_does_not() -> None:
