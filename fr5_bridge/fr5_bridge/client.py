@@ -229,8 +229,12 @@ class StateLink:
         except Exception as exc:  # contain callback bugs: the link must keep reading
             self.callback_errors += 1
             if self.callback_errors == 1 or self.callback_errors % 1000 == 0:
-                _log.error(f'state link callback raised {type(exc).__name__}: {exc} '
-                           f'({self.callback_errors} so far)')
+                text = (f'state callback raised {type(exc).__name__}: {exc} '
+                        f'({self.callback_errors} so far)')
+                try:
+                    self._on_event(text)
+                except Exception:
+                    _log.error(text)
 
     def _log(self, line: str | None) -> None:
         if line:
