@@ -370,9 +370,12 @@ def test_a_restarted_controller_holds_motion_and_wrench_until_retare_and_enable(
     assert not [w for w in after if abs(w.wrench.force.z) > 0.5], \
         f'{len(after)} wrenches after the restart, max |Fz| ' \
         f'{max(abs(w.wrench.force.z) for w in after):.3f} N (the zero was lost)'
+    # Nothing that could move the rebooted arm reached it: no re-activation, no servo mode.
+    # (A ServoCart already in flight may reach it, over the XML-RPC client's one transparent
+    # reconnect, before any frame shows the reboot: refused, the arm not in servo mode.)
     since = since_boot()
-    assert 'ServoCart' not in since and 'ServoMoveStart' not in since, since
-    assert 'RobotEnable' not in since, since        # no re-activation without consent
+    assert not {'ServoMoveStart', 'RobotEnable', 'ResetAllError'} & set(since), since
+    assert r.ctrl.servo_cmd_count == 0 and not r.ctrl.servo_active
     assert not r.servoing()
     assert r.node.core.reason == HELD_RESTART
     assert r.spin(lambda: r.status and r.status[-1].main_code == RESTART_MAIN_CODE, 1.0)
@@ -383,7 +386,8 @@ def test_a_restarted_controller_holds_motion_and_wrench_until_retare_and_enable(
     refused = r.call(SetBool, 'fr5/enable', SetBool.Request(data=True))
     assert not refused.success and 'fr5/tare' in refused.message
     r.wait(0.3)
-    assert not r.servoing() and 'ServoCart' not in since_boot()
+    assert not r.servoing() and r.ctrl.servo_cmd_count == 0
+    assert 'RobotEnable' not in since_boot()
     assert r.call(Trigger, 'fr5/tare', Trigger.Request()).success     # probe in the air
     n_wrench = len(r.wrenches)
     assert r.spin(lambda: len(r.wrenches) > n_wrench + 10, 2.0)

@@ -299,12 +299,14 @@ class Fr5Emulator:
         if not self._started:
             raise RuntimeError('not started')
         if not refuse:
-            with self.controller.lock:
-                self.controller.power_cycle()
-                self.packer.frame_cnt = 0
+            # Connections first, as a real reboot ends them before it serves again: no client
+            # ever sees the boot state on a connection it had before.
             if self._rpc is not None:
                 self._rpc.close_connections()
             self._drop_state_clients()
+            with self.controller.lock:
+                self.controller.power_cycle()
+                self.packer.frame_cnt = 0
             return
         self.stop()
         self.controller.power_cycle()
