@@ -53,3 +53,16 @@ def test_stricter_envelope_is_allowed() -> None:
     p = replace(SupervisorParams(), warn_force_n=2.0, retreat_force_n=2.5,
                 max_linear_speed_m_s=0.005, retreat_speed_m_s=0.004)
     assert p.retreat_force_n == 2.5
+
+
+def test_speed_ceilings_are_the_shared_ones_and_bind_the_schema() -> None:
+    """The supervisor's caps are rus_common.safety_limits' (the bridge reads the same), and the
+    schema's maxima are those ceilings, not copies that could drift apart."""
+    from dataclasses import fields
+
+    from rus_common import safety_limits as lim
+    assert sp.HARD_MAX_LINEAR_SPEED_M_S is lim.HARD_MAX_LINEAR_SPEED_M_S
+    assert sp.HARD_MAX_ANGULAR_SPEED_RAD_S is lim.HARD_MAX_ANGULAR_SPEED_RAD_S
+    maxima = {f.name: f.metadata['maximum'] for f in fields(SupervisorParams)}
+    assert maxima['max_linear_speed_m_s'] == lim.HARD_MAX_LINEAR_SPEED_M_S
+    assert maxima['max_angular_speed_rad_s'] == lim.HARD_MAX_ANGULAR_SPEED_RAD_S
