@@ -44,7 +44,7 @@ PAPER_TABLE1 = {0.5: (0.023, -0.017, 88.9, 0.60), 1.0: (0.022, -0.013, 83.9, 1.1
                 1.5: (0.022, -0.012, 94.1, 1.57), 2.0: (0.026, -0.016, 89.9, 2.09),
                 2.5: (0.029, -0.031, 72.9, 2.59), 3.0: (0.026, -0.015, 89.7, 3.10),
                 3.5: (0.025, -0.008, 93.7, 3.59), 4.0: (0.049, -0.025, 82.9, 4.36)}
-PLANS = Path(__file__).resolve().parents[1] / 'scenarios' / 'force_bench_experiments.yaml'
+PLANS = Path(__file__).resolve().parent / 'scenarios' / 'force_bench_experiments.yaml'
 
 
 def load_plan(name: str) -> dict:
