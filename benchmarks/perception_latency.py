@@ -40,7 +40,7 @@ from sensor_msgs.msg import Image  # noqa: E402
 from rus_common import qos  # noqa: E402
 from rus_common.images import mono8_image  # noqa: E402
 from rus_interfaces.msg import ImageFeatures  # noqa: E402
-from sim_datasets.perception import scenes  # noqa: E402
+from sim_phantom.ultrasound import training_scenes as scenes  # noqa: E402
 
 
 def frames(n: int) -> list[np.ndarray]:

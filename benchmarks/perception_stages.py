@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from sim_datasets.perception import scenes
+from sim_phantom.ultrasound import training_scenes as scenes
 from us_perception.geometry import ScanConverter
 from us_perception.pipeline import PerceptionPipeline, PipelineConfig
 from us_perception.segmenters import make_segmenter

@@ -21,7 +21,6 @@
 
   <test_depend>rclpy</test_depend>
   <test_depend>sensor_msgs</test_depend>
-  <test_depend>sim_datasets</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -11,7 +11,8 @@ Layers, lowest first (a package may import only packages of a lower layer):
 4. ``fr5_emulator`` (the SITL controller; imports no project package)  5. ``sim_phantom``
 6. ``sim_datasets`` (offline generators)  7. ``experiments`` (drivers of the live stack)
 
-Tests may import anything their package.xml declares as a test dependency.
+Tests may import anything their package.xml declares as a test dependency, as long as the
+declared graph stays acyclic (colcon orders by test dependencies too).
 """
 
 from __future__ import annotations
@@ -133,23 +134,44 @@ def test_product_code_never_imports_the_simulator(package: str) -> None:
     assert not bad, '\n'.join(bad)
 
 
-def test_the_package_graph_has_no_cycle() -> None:
-    graph = {p: {m for m in imports_of(sources(p)[0]) if m in LAYER and m != p}
-             for p in python_packages()}
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """A cycle of ``graph`` (node -> successors) as a path, or None."""
     state: dict[str, int] = {}
 
-    def visit(node: str, path: list[str]) -> None:
+    def visit(node: str, path: list[str]) -> list[str] | None:
         state[node] = 1
         for nxt in sorted(graph.get(node, ())):
             if state.get(nxt) == 1:
-                raise AssertionError('import cycle: ' + ' -> '.join([*path, node, nxt]))
-            if nxt not in state:
-                visit(nxt, [*path, node])
+                return [*path, node, nxt]
+            if nxt not in state and (found := visit(nxt, [*path, node])):
+                return found
         state[node] = 2
+        return None
 
-    for p in graph:
-        if p not in state:
-            visit(p, [])
+    for p in sorted(graph):
+        if p not in state and (found := visit(p, [])):
+            return found
+    return None
+
+
+def test_the_import_graph_has_no_cycle() -> None:
+    graph = {p: {m for m in imports_of(sources(p)[0]) if m in LAYER and m != p}
+             for p in python_packages()}
+    cycle = find_cycle(graph)
+    assert cycle is None, 'import cycle: ' + ' -> '.join(cycle or [])
+
+
+def test_the_declared_graph_has_no_cycle_test_dependencies_included() -> None:
+    """colcon orders packages by every declared dependency, test_depend included: a product
+    package whose tests need a package built on it (dataset_tools' tests on sim_datasets'
+    corpora) cannot be built. Such tests live in the higher package."""
+    graph = {}
+    for p in LAYER:
+        xml = ET.parse(ROOT / p / 'package.xml').getroot()
+        graph[p] = {e.text.strip() for e in xml.iter() if e.tag.endswith('depend') and e.text
+                    and e.text.strip() in LAYER}
+    cycle = find_cycle(graph)
+    assert cycle is None, 'dependency cycle: ' + ' -> '.join(cycle or [])
 
 
 @pytest.mark.parametrize('package', python_packages())

@@ -21,7 +21,6 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
 
-  <test_depend>sim_datasets</test_depend>
   <test_depend>sim_phantom</test_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -64,12 +64,3 @@ def test_held_probe_with_bias_is_one_still():
     seg = segment(imu([], 10.0, seed=1), np.eye(3), SegmentParams())
     assert seg.moves == [] and len(seg.stills) == 1
     assert (seg.stills[0][1] - seg.stills[0][0]) / 1e9 > 9.5
-
-
-def test_chunk_rule_is_the_generators():
-    """The analysis counts chunks by the generator's rule (written twice: the analysis may not
-    import the simulator)."""
-    from dataset_tools.segmentation import n_chunks_for
-    from sim_datasets.demos import n_chunks
-    for ms in sorted({*range(150, 8001, 7), 1600, 1601, 2000, 2001, 2400, 3200, 3201}):
-        assert n_chunks_for(ms / 1e3) == n_chunks(ms * 1_000_000), ms

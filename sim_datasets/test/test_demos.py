@@ -301,3 +301,12 @@ def test_sessions_are_deterministic_and_independent(corpora):
     assert bytes(frames[7]) == again.frames[7].tobytes()
     other = simulate_session(DemoConfig.from_dict({**cfg.to_dict(), 'seed': 5}), 1)
     assert other.truth['moves'] != stored['moves']
+
+
+def test_chunk_rule_is_the_generators():
+    """The analysis counts chunks by the generator's rule (written twice: the analysis may not
+    import the simulator)."""
+    from dataset_tools.segmentation import n_chunks_for
+    from sim_datasets.demos import n_chunks
+    for ms in sorted({*range(150, 8001, 7), 1600, 1601, 2000, 2001, 2400, 3200, 3201}):
+        assert n_chunks_for(ms / 1e3) == n_chunks(ms * 1_000_000), ms

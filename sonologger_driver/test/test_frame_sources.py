@@ -1,5 +1,5 @@
 """Frame sources behind one interface: mono8 conversion, folder order and looping, video files,
-the OpenCV capture path, the simulator's polar frames, registry and layout checks."""
+the OpenCV capture path, registry and layout checks."""
 
 from __future__ import annotations
 
@@ -43,13 +43,11 @@ def test_to_mono8_converts_every_supported_input() -> None:
 
 
 def test_registry_and_layout_checks() -> None:
-    assert set(FRAME_SOURCES) == {'opencv_device', 'video_file', 'image_folder', 'sim'}
+    # The driver's own sources; others come through the entry-point group (the simulator's
+    # 'sim' source: sim_phantom/test/test_frame_source.py).
+    assert {'opencv_device', 'video_file', 'image_folder'} <= set(FRAME_SOURCES)
     with pytest.raises(KeyError, match='known'):
         make_source('gige', SourceConfig())
-    with pytest.raises(ValueError, match='polar'):
-        make_source('sim', SourceConfig(layout='sector'))
-    with pytest.raises(ValueError, match='seed'):
-        make_source('sim', SourceConfig(uri='banana'))
     with pytest.raises(ValueError):
         make_source('image_folder', SourceConfig(layout='cartesian'))
 
@@ -115,19 +113,3 @@ def test_opencv_device_reads_a_capture_and_reports_its_loss(video: Path) -> None
         src.read()
     with pytest.raises(FrameSourceError, match='cannot open'):
         make_source('opencv_device', SourceConfig(uri=str(video) + '.missing')).open()
-
-
-def test_sim_source_gives_polar_frames_of_the_fixed_scene() -> None:
-    src = make_source('sim', SourceConfig(uri='seed=3', now_ns=_clock()))
-    src.open()
-    a, b = src.read(), src.read()
-    assert a.image.shape == (512, 128) and a.image.dtype == np.uint8   # rows = samples
-    assert not np.array_equal(a.image, b.image)            # fresh speckle per frame
-    # The lumen 6 cm deep on the centre beam is dark against the tissue around it.
-    depth_row = int(round(0.06 / 0.18 * 511))
-    centre = a.image[depth_row - 10:depth_row + 10, 60:68].mean()
-    tissue = a.image[40:80, 60:68].mean()
-    assert centre < 0.5 * tissue
-    again = make_source('sim', SourceConfig(uri='seed=3'))
-    again.open()
-    assert np.array_equal(again.read().image, a.image)     # deterministic per seed and index

@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
@@ -72,8 +74,7 @@ def test_bad_start_up_values_name_the_parameter(rclpy_context, name: str, value)
 
 @pytest.mark.parametrize(('overrides', 'name'), [
     ({'frame_source': 'video_file'}, 'frame_source_uri'),
-    ({'frame_source': 'sim', 'frame_source_uri': 'banana'}, 'frame_source_uri'),
-    ({'frame_source': 'sim', 'layout': 'sector'}, 'layout')])
+    ({'frame_source': 'image_folder', 'layout': 'cartesian'}, 'layout')])
 def test_bad_combinations_name_the_parameter(rclpy_context, overrides, name: str) -> None:
     with pytest.raises(ConfigError, match=f"'{name}'"):
         SonologgerDriverNode(parameter_overrides=[Parameter(k, value=v)
@@ -90,9 +91,14 @@ def test_bad_parameter_exits_2_naming_it() -> None:
     assert "parameter 'frame_source'" in proc.stderr + proc.stdout
 
 
-def test_streams_survive_unplug_and_replug(board, in_process, spin) -> None:
+def test_streams_survive_unplug_and_replug(board, in_process, spin, tmp_path) -> None:
+    rng = np.random.default_rng(0)
+    for k in range(3):                    # polar frames as a probe gives them: 512 x 128
+        cv2.imwrite(str(tmp_path / f'{k:03d}.png'), rng.integers(0, 256, (512, 128), np.uint8))
     node, probe, ex = in_process(lambda: SonologgerDriverNode(parameter_overrides=[
-        Parameter('device', value=board.link_path), Parameter('frame_source', value='sim'),
+        Parameter('device', value=board.link_path),
+        Parameter('frame_source', value='image_folder'),
+        Parameter('frame_source_uri', value=str(tmp_path)),
         Parameter('frame_rate_hz', value=20.0), *FAST]))
     got = _subscribe(probe)
     assert spin(ex, lambda: len(got['imu']) >= 20 and len(got['image']) >= 2, 10.0)

@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sim_datasets.perception import scenes
+from sim_phantom.ultrasound import training_scenes as scenes
 from us_perception.geometry import ScanConverter, SectorGeometry
 
 

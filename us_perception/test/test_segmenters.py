@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_datasets.perception.train import dice
+from us_perception.metrics import dice
 from us_perception.segmenters import (
     REGISTRY,
     ModelError,

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim_datasets.perception import scenes
+from sim_phantom.ultrasound import training_scenes as scenes
 from us_perception.geometry import ScanConverter
 
 CACHE_VERSION = 1

@@ -25,18 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-from sim_datasets.perception import data, scenes
+from sim_datasets.perception import data
+from sim_phantom.ultrasound import training_scenes as scenes
 from us_perception.geometry import ScanConverter, SectorGeometry
+from us_perception.metrics import dice
 from us_perception.pipeline import PerceptionPipeline, PipelineConfig
 from us_perception.segmenters import default_model_path, make_segmenter
 
 WELL_COUPLED = 0.8
 REPO = Path(__file__).resolve().parents[3]
-
-
-def _dice(pred: np.ndarray, gt: np.ndarray) -> float:
-    s = int(pred.sum()) + int(gt.sum())
-    return 1.0 if s == 0 else 2.0 * int(np.logical_and(pred, gt).sum()) / s
 
 
 def _held(spec: scenes.SceneSpec) -> list[str]:
@@ -92,7 +89,7 @@ def evaluate(model_path: Path | None, *, backend: str = 'onnx', count: int = 800
             well_rejected += res.features.gate_reason == 'no_coupling'
         if test.coupled[i] and gtf.area >= cfg.gate.min_area:
             pred = pipe.segmenter.segment(test.images[i]) & conv.sector
-            d = _dice(pred.astype(bool), gt.astype(bool))
+            d = dice(pred, gt)
             dice_all.append(d)
             for k in _held(spec):
                 dice_by[k].append(d)
@@ -178,7 +175,8 @@ def model_card(info: dict, r: dict, files: dict, argv: list[str]) -> str:
         '## Data',
         '- Frames rendered by the simulator (`sim_phantom.ultrasound.BModeSynthesizer`, its '
         'default C10UR-like probe and tissue parameters) from random scenes of '
-        '`sim_datasets/perception/scenes.py`: a water lumen (ellipsoid, radii from its volume, '
+        '`sim_phantom/ultrasound/training_scenes.py`: a water lumen (ellipsoid, radii from its '
+        'volume, '
         'aspect 1.3:1:0.9 with 15 % jitter) under a gel surface, the probe pressed with some '
         'force, '
         'rotated in-plane up to 15 deg, tilted out of plane (SD 4 deg), turned about the beam up '

@@ -24,6 +24,7 @@ import numpy as np
 
 from sim_datasets.perception import data
 from us_perception.geometry import ScanConverter, SectorGeometry
+from us_perception.metrics import dice
 from us_perception.segmenters import MODEL_DIR, MODEL_STEM
 
 CROP = (96, 128)
@@ -57,12 +58,6 @@ def _augment(rng: np.random.Generator, img: np.ndarray, msk: np.ndarray,
     x = np.clip(x, 0.0, 255.0) * inside
     return (np.ascontiguousarray(x / 255.0, dtype=np.float32),
             np.ascontiguousarray(m, dtype=np.float32))
-
-
-def dice(pred: np.ndarray, gt: np.ndarray) -> float:
-    inter = float(np.logical_and(pred, gt).sum())
-    s = float(pred.sum() + gt.sum())
-    return 1.0 if s == 0 else 2.0 * inter / s
 
 
 def train(args: argparse.Namespace) -> dict:
