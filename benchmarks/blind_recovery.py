@@ -113,7 +113,8 @@ def markdown(rows: list[dict], sessions: int) -> str:
     lines = [f'# Blind recovery at {sessions} sessions per scenario', '',
              'Command: `.venv/bin/python benchmarks/blind_recovery.py --generate [--seed S]` '
              '(analysis: onnx backend, 2 workers). Truth in brackets; tolerances: latency '
-             '+-10 ms, dead band +-0.01, rho +-0.05.', '',
+             '+-10 ms, dead band +-0.01 (also on the true labels), rho +-0.05; demo_paper at '
+             "268 sessions: the paper's four counts within +-10 % (truth and analysis).", '',
              '| scenario | seed | latency ms | axis, sign | dead band (90 % CI) | dead band on '
              'true labels | rho | moves | pass |', '|---|---|---|---|---|---|---|---|---|']
     for r in rows:
