@@ -49,6 +49,7 @@ class PhantomMechanics:
     lift_m_per_ml: float        # surface lift per mL in the syringe line
     reference_ml: float         # line volume at which the surface is at its model position
     lumen_geom: str = ''        # ellipsoid imaged as the lumen ('' = none)
+    tissue_geom: str = ''       # box imaged as the tissue block ('' = tissue fills the half-space)
     lumen_aspect: tuple[float, float, float] = LUMEN_ASPECT
 
 
@@ -76,7 +77,7 @@ BENCH = PhantomMechanics(joint='pad_z', surface_site='pad_top', maxwell_k_n_per_
                          maxwell_tau_s=1.5, lift_m_per_ml=4.0e-5, reference_ml=0.0)
 PHANTOM = PhantomMechanics(joint='gel_z', surface_site='gel_top', maxwell_k_n_per_m=250.0,
                            maxwell_tau_s=4.0, lift_m_per_ml=4.0e-5, reference_ml=60.0,
-                           lumen_geom='lumen')
+                           lumen_geom='lumen', tissue_geom='gel')
 MIN_LUMEN_ML = 1.0
 
 
@@ -122,6 +123,9 @@ class World:
         self._flange_site = m.site('flange').id
         self._probe_geom = m.geom('probe_face').id
         self._lumen_geom = m.geom(self.mech.lumen_geom).id if self.mech.lumen_geom else -1
+        self._tissue_geom = m.geom(self.mech.tissue_geom).id if self.mech.tissue_geom else -1
+        if self._tissue_geom >= 0 and m.geom_type[self._tissue_geom] != mujoco.mjtGeom.mjGEOM_BOX:
+            raise WorldError(f'tissue geom {self.mech.tissue_geom!r} must be a box')
         self._force_adr = m.sensor_adr[m.sensor('ft_force').id]
         self._torque_adr = m.sensor_adr[m.sensor('ft_torque').id]
         self._maxwell_n = 0.0
@@ -134,6 +138,9 @@ class World:
         self._drift_sd = np.array([n.drift_force_n_per_sqrt_s] * 3
                                   + [n.drift_torque_nm_per_sqrt_s] * 3) * math.sqrt(DT_S)
         self.t_ns = 0
+        if self._lumen_geom >= 0:    # the lumen's size from the start, not only after a step
+            m.geom_size[self._lumen_geom] = lumen_radii_m(self.syringe.volume_ml(0),
+                                                          self.mech.lumen_aspect)
         mujoco.mj_forward(m, self.data)
         self._ft = self._sample_ft()
         self._surface_rest_z = float(self.data.site_xpos[self._surface_site][2])
@@ -250,9 +257,20 @@ class World:
         g = self._lumen_geom
         return self.data.geom_xpos[g].copy(), self.model.geom_size[g].copy()
 
+    def tissue_box(self) -> np.ndarray | None:
+        """World-axis-aligned corners ((x, y, z) min, (x, y, z) max) of the tissue block, m, as it
+        is now (it follows the phantom's slide), or None in a scene without one."""
+        if self._tissue_geom < 0:
+            return None
+        g = self._tissue_geom
+        centre = self.data.geom_xpos[g]
+        half = np.abs(self.data.geom_xmat[g].reshape(3, 3)) @ self.model.geom_size[g]
+        return np.array([centre - half, centre + half])
+
     def us_scene(self) -> UsScene:
         """The geometry and contact of this instant for the B-mode synthesizer
-        (``sim_phantom.ultrasound``): probe TCP pose, phantom surface, lumen, true contact force."""
+        (``sim_phantom.ultrasound``): probe TCP pose, phantom surface, lumen, tissue block, true
+        contact force."""
         pos, R = self.tcp_pose_world()
         probe_T_world = np.eye(4)
         probe_T_world[:3, :3], probe_T_world[:3, 3] = R, pos
@@ -262,7 +280,7 @@ class World:
                        lumen_centre_m=lumen[0] if lumen else None,
                        lumen_radii_m=lumen[1] if lumen else None,
                        contact_force_n=float(np.linalg.norm(self.contact_force_world())),
-                       t_ns=self.t_ns)
+                       t_ns=self.t_ns, tissue_box_m=self.tissue_box())
 
     def tcp_pose_world(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data

@@ -237,3 +237,86 @@ def test_frame_type() -> None:
     assert f.coupled and 0.0 < f.coupling < 1.0
     with pytest.raises(ValueError, match='frame_index'):
         BModeSynthesizer().render(UsScene(pose(), 0.0, None, None, 1.0), -1)
+
+
+# -- the tissue block ----------------------------------------------------------------------------
+
+def boxed(box, **kw) -> UsScene:
+    """The default scene (TCP 2 mm into the surface, lumen 4 cm deep) with a tissue block."""
+    sc = scene(**kw)
+    return UsScene(sc.probe_T_world, sc.surface_z_m, sc.lumen_centre_m, sc.lumen_radii_m,
+                   sc.contact_force_n, sc.t_ns, tissue_box_m=np.asarray(box, float))
+
+
+def test_scene_rejects_a_bad_tissue_box() -> None:
+    with pytest.raises(ValueError, match='tissue_box_m'):
+        boxed([[0.0, 0.0, -0.05]])                                         # not 2 x 3
+    with pytest.raises(ValueError, match='tissue_box_m'):
+        boxed([[-0.1, 0.1, -0.05], [0.1, -0.1, 0.0]])                      # y min > y max
+    with pytest.raises(ValueError, match='tissue_box_m'):
+        boxed([[-0.1, -0.1, -0.05], [0.1, 0.1, -0.01]])                    # top below the surface
+    with pytest.raises(ValueError, match='tissue_box_m'):
+        boxed([[-0.1, -0.1, float('nan')], [0.1, 0.1, 0.0]])
+
+
+def test_a_box_larger_than_the_image_changes_nothing(synth: BModeSynthesizer) -> None:
+    a = synth.render(scene(), 3)
+    b = synth.render(boxed([[-1.0, -1.0, -1.0], [1.0, 1.0, 0.0]]), 3)
+    assert a.polar.tobytes() == b.polar.tobytes() and a.mask.tobytes() == b.mask.tobytes()
+    assert a.coupling == b.coupling
+
+
+def test_probe_over_the_block_edge_couples_only_the_beams_on_the_block(
+        synth: BModeSynthesizer) -> None:
+    edge_m = 0.01                          # the block ends 10 mm to the probe's +x side
+    f = synth.render(boxed([[-0.2, -0.2, -0.1], [edge_m, 0.2, 0.0]]), 0)
+    face_x = world_points(PROBE, pose())[:, 0, 0]
+    on = face_x <= edge_m
+    assert 0.55 < on.mean() < 0.75
+    full = synth.render(scene(), 0)
+    assert f.coupled and f.coupling == pytest.approx(full.coupling * on.mean())
+    P = mean_polar(synth, boxed([[-0.2, -0.2, -0.1], [edge_m, 0.2, 0.0]]))
+    near = slice(int(0.006 / 0.18 * 511), int(0.012 / 0.18 * 511))     # 6-12 mm: tissue
+    assert P[on][:, near].mean() > 100.0
+    deep = slice(int(0.03 / 0.18 * 511), int(0.06 / 0.18 * 511))        # past the reverb bands
+    assert P[~on][:, deep].mean() < 3.0 < 60.0 < P[~on][:, near].max()  # off the block: reverb
+    assert not f.mask[~on].any()
+    # A coupled beam that leaves through the block's side images nothing from there on.
+    p = world_points(PROBE, pose())
+    b = int(np.argmin(np.abs(face_x - 0.005)))            # face 5 mm in, crosses the side deeper
+    rho = np.linalg.norm(p[b] - [0.0, 0.0, -DEPTH_M], axis=1) / RADIUS_M
+    before = (p[b, :, 0] < edge_m - 0.003) & (p[b, :, 2] < -0.005) & (rho > 1.3)
+    past = p[b, :, 0] > edge_m + 0.003
+    assert past.sum() > 100 and before.sum() > 30
+    assert P[b, past].mean() < 3.0 < 80.0 < P[b, before].mean()
+
+
+def test_below_the_block_bottom_a_bright_table_line_then_no_echo(synth: BModeSynthesizer) -> None:
+    bottom_m = 0.07                        # block bottom 70 mm below the surface
+    box = [[-0.2, -0.2, -bottom_m], [0.2, 0.2, 0.0]]
+    sc = boxed(box)
+    P = mean_polar(synth, sc)
+    inf = mean_polar(synth, scene())
+    d = PROBE.sample_depths_m() - TCP_Z_M        # depth below the surface on the centre beams
+    centre = slice(54, 74)                       # beams within about 5 deg of the axis
+    tissue = (d > 0.05) & (d < 0.065)            # beside/below the lumen, above the bottom
+    line = (d > bottom_m) & (d < bottom_m + 0.0015)
+    below = d > bottom_m + 0.005
+    assert P[centre][:, tissue].mean() > 80.0
+    assert P[centre][:, line].mean() > P[centre][:, tissue].mean() + 20.0
+    assert P[centre][:, below].mean() < 3.0                       # only electronic noise
+    assert inf[centre][:, below].mean() > 60.0                    # infinite tissue: speckle
+    f = synth.render(sc, 0)
+    np.testing.assert_array_equal(f.mask, synth.render(scene(), 0).mask)   # lumen in the block
+
+
+def test_the_mask_and_attenuation_stop_at_the_block(synth: BModeSynthesizer) -> None:
+    # A block whose bottom cuts the lumen (centre 40 mm deep, radius 8 mm) at 42 mm: the mask
+    # keeps only the part inside the block.
+    sc = boxed([[-0.2, -0.2, -0.042], [0.2, 0.2, 0.0]])
+    f = synth.render(sc, 0)
+    p = world_points(PROBE, sc.probe_T_world)
+    inside = ((np.linalg.norm(p - sc.lumen_centre_m, axis=2) < RADIUS_M) & (p[..., 2] < 0.0)
+              & (p[..., 2] > -0.042))
+    np.testing.assert_array_equal(f.mask, inside.astype(np.uint8))
+    assert 0.5 < f.mask.sum() / synth.render(scene(), 0).mask.sum() < 0.7

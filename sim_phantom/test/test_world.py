@@ -171,6 +171,24 @@ def test_lumen_volume_sets_radii_and_lifts_the_gel():
     assert World(WorldConfig(ft_noise=QUIET)).lumen() is None
 
 
+def test_the_tissue_block_is_the_gel_box_and_follows_its_slide():
+    sched = SyringeSchedule.from_dict({'initial_ml': 60.0, 'events': [
+        {'t_s': 0.2, 'volume_ml': 60.0, 'duration_s': 1.0}]})
+    w = World(WorldConfig(scene='bladder_phantom', ft_noise=QUIET, syringe=sched))
+    # before any step the lumen already has the schedule's volume
+    assert 4.0 / 3.0 * np.pi * np.prod(w.lumen()[1]) * 1e6 == pytest.approx(60.0, rel=1e-6)
+    box = w.tissue_box()
+    np.testing.assert_allclose(box[1] - box[0], [0.16, 0.12, 0.06], atol=1e-12)
+    np.testing.assert_allclose(box.mean(axis=0)[:2], w.lumen()[0][:2], atol=1e-12)
+    sc = w.us_scene()
+    assert sc.tissue_box_m[1, 2] == pytest.approx(sc.surface_z_m, abs=1e-9)
+    w.step(3.0)
+    sc = w.us_scene()
+    assert sc.tissue_box_m[1, 2] == pytest.approx(sc.surface_z_m, abs=1e-9)
+    assert sc.tissue_box_m[0, 2] - box[0, 2] == pytest.approx(60.0 * 4.0e-5, rel=0.05)
+    assert World(WorldConfig(ft_noise=QUIET)).us_scene().tissue_box_m is None   # the bench
+
+
 def test_shipped_schedules_load():
     from sim_phantom.node import SCENARIO_DIR, resolve_schedule
     paths = sorted(SCENARIO_DIR.glob('*.yaml'))
@@ -196,3 +214,8 @@ def test_world_scene_renders_the_lumen_once_in_contact():
     beams = np.nonzero(frame.mask.any(axis=1))[0]
     centre = (beams.min() + beams.max()) / 2
     assert abs(centre - (frame.mask.shape[0] - 1) / 2) < 3   # lumen straight below the probe
+    # the 60 mm block: a bright table line at its bottom, nothing below it
+    depth = synth.probe.sample_depths_m()
+    axis = frame.polar[54:74].astype(float)
+    assert axis[:, (depth > 0.045) & (depth < 0.058)].mean() > 80.0
+    assert axis[:, (depth > 0.066)].mean() < 3.0

@@ -18,6 +18,11 @@ class UsScene:
     lumen_centre_m, lumen_radii_m: an axis-aligned (world) ellipsoid, m, or both None (no lumen).
     contact_force_n: noise-free probe contact force, N (>= 0).
     t_ns: the frame's time stamp, integer ns (passed through to the frame, never read as a clock).
+    tissue_box_m: the phantom block, a world-axis-aligned box given by its corners
+        ((x_min, y_min, z_min), (x_max, y_max, z_max)), m, or None: tissue fills the whole
+        half-space below the surface plane. With a box, tissue is the part of the box below the
+        surface plane (its top face is the surface; z_max only has to reach it): outside the box
+        a sample is not tissue, and a beam whose face point is off the box's top does not couple.
     """
 
     probe_T_world: np.ndarray
@@ -26,6 +31,7 @@ class UsScene:
     lumen_radii_m: np.ndarray | None
     contact_force_n: float
     t_ns: int = 0
+    tissue_box_m: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         T = np.asarray(self.probe_T_world, dtype=float)
@@ -53,3 +59,16 @@ class UsScene:
                 f'UsScene.contact_force_n: must be finite and >= 0, got {self.contact_force_n!r}')
         if isinstance(self.t_ns, bool) or not isinstance(self.t_ns, (int, np.integer)):
             raise ValueError(f'UsScene.t_ns: must be an integer (ns), got {self.t_ns!r}')
+        if self.tissue_box_m is not None:
+            box = np.asarray(self.tissue_box_m, dtype=float)
+            if box.shape != (2, 3) or not np.all(np.isfinite(box)):
+                raise ValueError('UsScene.tissue_box_m: must be None or 2 x 3 finite corners '
+                                 '((x, y, z) min, (x, y, z) max), m')
+            if np.any(box[0] >= box[1]):
+                raise ValueError(f'UsScene.tissue_box_m: min corner must lie below the max '
+                                 f'corner on every axis, got {box.tolist()!r}')
+            if not box[0, 2] < self.surface_z_m <= box[1, 2] + 1e-6:
+                raise ValueError(f'UsScene.tissue_box_m: the surface z = {self.surface_z_m!r} '
+                                 f'must lie above the bottom and at most at the top of the box '
+                                 f'(z {box[0, 2]!r} .. {box[1, 2]!r})')
+            object.__setattr__(self, 'tissue_box_m', box)

@@ -14,16 +14,24 @@ Pure numpy + scipy, no ROS, no clock (the scene carries t_ns). The model, per sa
   lumen's fluid at the fluid's (much smaller) alpha (that difference is the posterior acoustic
   enhancement), times a depth-only time-gain compensation that undoes a fraction of the tissue
   attenuation.
+- The tissue block (UsScene.tissue_box_m; None = the whole half-space below the surface): a
+  sample outside the box is not tissue (no echo, no attenuation). A beam that leaves the block
+  through its bottom meets the table under it: a bright specular line (table_echo_db, about
+  normal incidence) and nothing beyond (the table reflects or absorbs the rest). A beam that
+  leaves through a side meets gel/air at an oblique angle, which sends the echo away from the
+  probe: nothing from there on. Each beam's stretch of tissue is one ray-box interval (slab
+  method, per beam), so the block costs a few (beams x samples) comparisons.
 - R: the face-air reverberation of an uncoupled beam: bands at multiples of the lens thickness,
   decaying per bounce ("horizontal" bands = constant depth rows of the polar frame).
 - w_b = q^2 c_b: the coupling quality q = 1 - exp(-(F - F_min) / F0) (0 below F_min or with the
   TCP above the surface), squared because the wetted face transmits and receives, times c_b = 1 for
-  a beam whose face point is on, under or within the gel gap of the surface.
+  a beam whose face point is on, under or within the gel gap of the surface, and over the block's
+  top when there is a block.
 - N: electronic noise after TGC (exponential intensity at noise_db).
 
 Then log compression: gray = (10 log10 I + gain_db) * 255 / dynamic_range_db, clipped to uint8.
-The mask is exact: a sample is 1 when it is inside the ellipsoid, below the surface and on a coupled
-beam of a coupled frame.
+The mask is exact: a sample is 1 when it is inside the ellipsoid, in tissue (below the surface and
+inside the block) and on a coupled beam of a coupled frame.
 
 Frame of every geometric quantity: docs/architecture.md §2 (probe x lateral, y elevational, z into
 the tissue; TCP = centre of the face's contact point).
@@ -41,6 +49,7 @@ from sim_phantom.ultrasound.probe import ConvexProbe
 from sim_phantom.ultrasound.scene import UsScene
 
 _DB_TO_NP = math.log(10.0) / 10.0   # intensity: 10^(dB/10) = exp(dB * _DB_TO_NP)
+_NOTHING_DB = -200.0                # no echo at all (outside the block: even full TGC leaves 0)
 
 
 @dataclass(frozen=True)
@@ -71,7 +80,13 @@ class SynthParams:
     """Wall shell thickness, m; the shell is 1 <= rho < 1 + wall_thickness_m / mean(radii), with
     rho = |(p - c) / r| the normalised ellipsoid radius."""
     gel_echo_db: float = -60.0
-    """Backscatter of coupling gel / air above the surface on a coupled beam, dB."""
+    """Backscatter of coupling gel / air above the surface, and of anything outside the tissue
+    block, on a coupled beam, dB."""
+    table_echo_db: float = 15.0
+    """The table interface under the block's bottom, dB (a specular reflector met about normally:
+    brighter than the lumen wall)."""
+    table_thickness_m: float = 0.002
+    """Thickness of the bright table line along the beam, m."""
     reverb_spacing_m: float = 0.003
     """Depth between face-air reverberation bands, m (apparent lens thickness)."""
     reverb_first_db: float = -3.0
@@ -110,7 +125,7 @@ class SynthParams:
                 raise ValueError(f'SynthParams.{f.name}: must be a finite number, got {v!r}')
         positive = ('frequency_mhz', 'attenuation_db_cm_mhz', 'speckle_axial_sigma_m',
                     'speckle_lateral_sigma_deg', 'reverb_spacing_m', 'reverb_width_m',
-                    'dynamic_range_db', 'force_scale_n')
+                    'dynamic_range_db', 'force_scale_n', 'table_thickness_m')
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f'SynthParams.{name}: must be > 0, got {getattr(self, name)!r}')
@@ -193,10 +208,13 @@ class BModeSynthesizer:
         th = probe.beam_angles_rad()
         self._sin, self._cos = np.sin(th), np.cos(th)
         self._rr = probe.radius_m + depths
-        # Per sample class (0 gel/air, 1 tissue, 2 wall, 3 lumen): echo dB and attenuation weight.
+        self._sample_idx = np.arange(S, dtype=np.int16)[None, :]
+        # Per sample class (0 gel/air above the surface, 1 tissue, 2 wall, 3 lumen, 4 the table
+        # line under the block, 5 below the surface but outside the block): echo dB and
+        # attenuation weight (only tissue and the lumen's fluid attenuate).
         self._echo_lut = np.array([p.gel_echo_db, p.tissue_echo_db, p.wall_echo_db,
-                                   p.lumen_echo_db], np.float32)
-        self._path_lut = np.array([0.0, 1.0, 1.0, self._lumen_path_w], np.float32)
+                                   p.lumen_echo_db, p.table_echo_db, _NOTHING_DB], np.float32)
+        self._path_lut = np.array([0.0, 1.0, 1.0, self._lumen_path_w, 0.0, 0.0], np.float32)
         # Work buffers, reused every frame.
         self._white = np.empty((2, B, S), np.float32)
         self._tmp = np.empty((2, B, S), np.float32)
@@ -211,10 +229,12 @@ class BModeSynthesizer:
         """(weight W = w_b G + (1 - w_b) R (B, S) float32, mask (B, S) uint8, coupling, coupled)."""
         T = scene.probe_T_world
         has_lumen = scene.lumen_centre_m is not None
+        box = scene.tissue_box_m
         key = b''.join((T.tobytes(), np.float64(scene.surface_z_m).tobytes(),
                         np.float64(scene.contact_force_n).tobytes(),
                         scene.lumen_centre_m.tobytes() if has_lumen else b'-',
-                        scene.lumen_radii_m.tobytes() if has_lumen else b'-'))
+                        scene.lumen_radii_m.tobytes() if has_lumen else b'-',
+                        box.tobytes() if box is not None else b'-'))
         if key == self._geom_key and self._geom is not None:
             return self._geom
         p = self.params
@@ -227,6 +247,27 @@ class BModeSynthesizer:
         u = self._sin[:, None] * R[:, 0] + self._cos[:, None] * R[:, 2]     # (B, 3) beam dirs
         face_height = o[2] + self.probe.radius_m * u[:, 2] - z_surf        # (B,)
         beam_ok = face_height <= p.gel_gap_m
+        if box is not None:
+            # The block: per beam, the stretch rr in (t_in, t_out) of the ray o + rr u inside the
+            # box, whose top is the surface plane (slab method; a beam parallel to a face gets a
+            # huge but finite t), as sample indices [lo, hi).
+            top = np.array([box[1, 0], box[1, 1], min(box[1, 2], z_surf)])
+            u_safe = np.where(np.abs(u) < 1e-12, 1e-12, u)
+            t1, t2 = (box[0] - o) / u_safe, (top - o) / u_safe                 # (B, 3)
+            t_near, t_far = np.minimum(t1, t2), np.maximum(t1, t2)
+            t_in, t_out = t_near.max(axis=1), t_far.min(axis=1)               # (B,)
+            hit = t_out > t_in
+            # Leaves through the bottom: going down, the z slab ends first.
+            bottom = hit & (u[:, 2] < 0.0) & (t_far[:, 2] <= t_far[:, :2].min(axis=1))
+            r0, dr = self.probe.radius_m, self._dz_m
+            lo = np.floor(np.clip((t_in - r0) / dr, -1.0, S)) + 1.0          # first rr > t_in
+            hi = np.ceil(np.clip((t_out - r0) / dr, 0.0, S))                 # first rr >= t_out
+            lo, hi = np.where(hit, lo, S), np.where(hit, hi, S)
+            end = np.where(bottom, np.ceil(np.clip((t_out + p.table_thickness_m - r0) / dr,
+                                                   0.0, S)), hi)             # table line end
+            lo, hi, end = (a.astype(np.int16)[:, None] for a in (lo, hi, end))
+            face_xy = o[:2] + self.probe.radius_m * u[:, :2]                   # (B, 2)
+            beam_ok &= np.all((face_xy >= box[0, :2]) & (face_xy <= box[1, :2]), axis=1)
         frac = float(beam_ok.mean())
         coupled = q > 0.0 and frac > 0.0
         wb = (q * q * beam_ok).astype(np.float32)                        # (B,)
@@ -234,9 +275,14 @@ class BModeSynthesizer:
         # A sample is p = o + rr u_b (rr = radius + depth): o the arc centre, u_b the beam's unit
         # direction, both in world. Everything below is an outer product over (beam, depth), so
         # no (B*S, 3) point cloud is built per pose.
-        z = np.multiply.outer(u[:, 2], self._rr)
-        z += o[2] - z_surf                                                  # height above surface
-        code = (z < 0.0).astype(np.uint8)                                   # 0 gel, 1 tissue
+        if box is None:
+            z = np.multiply.outer(u[:, 2], self._rr)
+            z += o[2] - z_surf                                              # height above surface
+            code = (z < 0.0).view(np.uint8)                                 # 0 gel, 1 tissue
+        else:
+            idx = self._sample_idx
+            code = (idx >= lo).view(np.uint8)                               # 1 tissue
+            code &= (idx < hi).view(np.uint8)
         if has_lumen:
             c, r = scene.lumen_centre_m, scene.lumen_radii_m
             # rho^2 = |(o - c) / r + rr u_b / r|^2 = A + 2 B_b rr + C_b rr^2
@@ -255,6 +301,13 @@ class BModeSynthesizer:
             inside = code == 3
         else:
             inside = np.zeros((B, S), bool)
+        if box is not None:
+            # Past the block's exit: class 5 (nothing), except the table line just past a bottom
+            # exit: class 4 (5 - 1).
+            past = idx >= hi
+            code += past.view(np.uint8) * np.uint8(5)
+            past &= idx < end
+            code -= past.view(np.uint8)
         echo_db = self._echo_lut[code]
         path_w = self._path_lut[code]
         # Round-trip attenuation along the beam minus the TGC, dB; then to an intensity factor.
