@@ -320,3 +320,20 @@ def test_the_mask_and_attenuation_stop_at_the_block(synth: BModeSynthesizer) -> 
               & (p[..., 2] > -0.042))
     np.testing.assert_array_equal(f.mask, inside.astype(np.uint8))
     assert 0.5 < f.mask.sum() / synth.render(scene(), 0).mask.sum() < 0.7
+
+
+@pytest.mark.parametrize(('ry_deg', 'rx_deg'), [(3.0, 0.0), (10.0, 0.0), (0.0, 20.0),
+                                                (0.0, 30.0), (-15.0, 0.0)])
+def test_a_tilted_probe_resting_on_its_face_is_coupled(synth: BModeSynthesizer, ry_deg: float,
+                                                       rx_deg: float) -> None:
+    """The physical face (the model's 12 mm-radius capsule with a 22 mm flat) touches, not the
+    TCP: rotated about its TCP, the probe rests with the TCP above the surface by the capsule's
+    drop below it, and must still image."""
+    b, a = math.radians(abs(ry_deg)), math.radians(abs(rx_deg))
+    drop_m = 0.011 * math.sin(b) + 0.012 * (1.0 - math.cos(b)) + 0.012 * (1.0 - math.cos(a))
+    f = synth.render(scene(force_n=3.0, tcp_m=(0.0, 0.0, drop_m), ry_rad=math.radians(ry_deg),
+                           rx_rad=math.radians(rx_deg)), 0)
+    assert f.coupled and f.coupling > 0.5
+    lifted = synth.render(scene(force_n=3.0, tcp_m=(0.0, 0.0, drop_m + 0.004),
+                                ry_rad=math.radians(ry_deg), rx_rad=math.radians(rx_deg)), 0)
+    assert not lifted.coupled

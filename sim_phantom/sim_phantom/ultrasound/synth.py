@@ -24,9 +24,9 @@ Pure numpy + scipy, no ROS, no clock (the scene carries t_ns). The model, per sa
 - R: the face-air reverberation of an uncoupled beam: bands at multiples of the lens thickness,
   decaying per bounce ("horizontal" bands = constant depth rows of the polar frame).
 - w_b = q^2 c_b: the coupling quality q = 1 - exp(-(F - F_min) / F0) (0 below F_min or with the
-  TCP above the surface), squared because the wetted face transmits and receives, times c_b = 1 for
-  a beam whose face point is on, under or within the gel gap of the surface, and over the block's
-  top when there is a block.
+  face lifted off the surface), squared because the wetted face transmits and receives, times
+  c_b = 1 for a beam whose face point is on, under or within the gel gap of the surface, and over
+  the block's top when there is a block.
 - N: electronic noise after TGC (exponential intensity at noise_db).
 
 Then log compression: gray = (10 log10 I + gain_db) * 255 / dynamic_range_db, clipped to uint8.
@@ -107,8 +107,14 @@ class SynthParams:
     """Below this contact force, N, the probe is not coupled (dark frame)."""
     force_scale_n: float = 0.7
     """F0, N: quality q = 1 - exp(-(F - F_min) / F0); q = 0.93 at 2 N, 0.98 at 3 N."""
-    contact_tolerance_m: float = 0.0005
-    """The TCP may be this far above the surface plane and still count as touching, m."""
+    contact_tolerance_m: float = 0.003
+    """The array face's lowest point (the TCP or a face point) may be this far above the surface
+    plane and still count as touching, m. Not 0: the probe that presses is the physical face,
+    not this arc. In the MuJoCo model it is a 12 mm-radius capsule, flatter than the 50 mm arc
+    and round in elevation; pressed on the gel it holds the arc's lowest point above the surface
+    by up to 1.6 mm in plane (at about 15 deg of rotation about y) and by 12 (1 - cos rx) out of
+    plane (1.6 mm at 30 deg). With 0.5 mm (before), a probe rotated 3 deg in plane at 3 N read
+    uncoupled. A probe lifted off reads no force anyway (the force gates coupling too)."""
     gel_gap_m: float = 0.012
     """A beam couples while its face point is at most this far above the surface plane, m (soft
     tissue conforms and gel fills the wedge; the 70 deg face's edge is 9.1 mm above its tangent
@@ -241,11 +247,11 @@ class BModeSynthesizer:
         B, S = self.probe.beams, self.probe.samples
         R, t = T[:3, :3], T[:3, 3]
         z_surf = scene.surface_z_m
-        tcp_height = t[2] - z_surf
-        q = p.quality(scene.contact_force_n) if tcp_height <= p.contact_tolerance_m else 0.0
         o = t - self.probe.radius_m * R[:, 2]                               # arc centre, world
         u = self._sin[:, None] * R[:, 0] + self._cos[:, None] * R[:, 2]     # (B, 3) beam dirs
         face_height = o[2] + self.probe.radius_m * u[:, 2] - z_surf        # (B,)
+        lowest = min(float(face_height.min()), t[2] - z_surf)               # face's lowest point
+        q = p.quality(scene.contact_force_n) if lowest <= p.contact_tolerance_m else 0.0
         beam_ok = face_height <= p.gel_gap_m
         if box is not None:
             # The block: per beam, the stretch rr in (t_in, t_out) of the ray o + rr u inside the
