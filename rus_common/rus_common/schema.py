@@ -12,7 +12,10 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Collection
-from typing import Any
+from pathlib import Path
+from typing import Any, TypeVar
+
+T = TypeVar('T')
 
 
 class ParameterValueError(ValueError):
@@ -75,3 +78,30 @@ def validate(instance: Any) -> None:
         if allowed is not None and value not in allowed:
             raise ParameterValueError(f.name, f'{value!r} is not one of '
                                       f'{", ".join(map(str, allowed))}')
+
+
+def from_params_file(schema: type[T], path: str | Path, node: str,
+                     overrides: dict[str, Any] | None = None) -> T:
+    """Build ``schema`` from a ROS 2 parameter file (``node: ros__parameters: ...``), the way a
+    node started with ``--params-file`` would see it, for compositions without ROS (the lockstep
+    runner, offline tools). Keys the schema does not have are a :class:`ConfigError`, as on a
+    node."""
+    import yaml  # a lazy import: the node half never needs it
+
+    with open(path, encoding='utf-8') as f:
+        doc = yaml.safe_load(f) or {}
+    block = doc.get(node) or doc.get('/' + node) or {}
+    values = dict(block.get('ros__parameters') or {})
+    values.update(overrides or {})
+    names = {f.name: f for f in dataclasses.fields(schema)}
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise ConfigError(f'{path}: {node}: no such parameter(s): {", ".join(unknown)}')
+    for k, v in values.items():
+        if isinstance(names[k].default, float) and isinstance(v, int) \
+                and not isinstance(v, bool):
+            values[k] = float(v)
+    try:
+        return schema(**values)
+    except ParameterValueError as exc:
+        raise ConfigError(f'{path}: {exc}') from exc
