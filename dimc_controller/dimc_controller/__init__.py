@@ -1,0 +1,2 @@
+"""Demonstration-Informed Image-Motion Controller (paper Sec. III-E): Find and Hold, the robot
+self-probe, and the task-relevant view."""

@@ -1,0 +1,125 @@
+"""ROS 2 node of DIMC: declares parameters, converts messages, calls the core at a fixed rate.
+
+Subscribes ``us/features`` (ImageFeatures, stamped with the source frame's time),
+``fr5/tcp_pose`` (PoseStamped, base frame) and ``force/state``; publishes ``dimc/cmd_twist``
+(TwistStamped, probe frame, ``linear.z`` always 0) and ``dimc/state`` at ``rate_hz`` (10 Hz),
+whatever the image rate, as the supervisor's deadline contract expects (``qos.command(0.2)``).
+Poses and frames are matched by their header stamps, so their hosts' clocks must agree (one
+host clock, as in the simulator and on a single-PC rig).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from rclpy.node import Node
+from rclpy.time import Time
+
+from dimc_controller.axes import Pose, matrix_to_quaternion, quaternion_to_matrix
+from dimc_controller.controller import Dimc, Frame, Output
+from dimc_controller.params import DimcParams
+from rus_common import qos
+from rus_common.node_main import main_for
+from rus_common.params import declare
+from rus_interfaces.msg import DimcState, ForceState, ImageFeatures
+
+
+def _ns(stamp) -> int:
+    return Time.from_msg(stamp).nanoseconds
+
+
+class DimcNode(Node):
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('dimc_controller', **kwargs)
+        self.params = p = declare(self, DimcParams)
+        self.core = Dimc(p)
+        self.dropped = 0
+        self._last_mode = None
+        self._cmd_pub = self.create_publisher(TwistStamped, 'dimc/cmd_twist',
+                                              qos.command(qos.DIMC_CMD_PERIOD_S))
+        self._state_pub = self.create_publisher(DimcState, 'dimc/state', qos.state_stream())
+        self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
+        self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
+        self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
+        self.create_timer(1.0 / p.rate_hz, self._tick)
+        self.get_logger().info(
+            f'DIMC: centring {p.centring_axis} (dx gain {p.dx_gain:+.5g}, dead band '
+            f'{p.dead_band:g}), Find sweeps {p.search_axes}; {p.rate_hz:g} Hz. Sources: '
+            f'{p.demonstration_source or "defaults"}; {p.self_probe_source or "defaults"}')
+
+    def _now(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _drop(self, what: str) -> None:
+        self.dropped += 1
+        self.get_logger().warn(f'{what}: dropped; {self.dropped} dropped',
+                               throttle_duration_sec=1.0)
+
+    def _on_features(self, msg: ImageFeatures) -> None:
+        vals = (msg.area, msg.dx, msg.largest_component_fraction)
+        if msg.valid and not all(math.isfinite(v) for v in vals):
+            self._drop('us/features: valid but non-finite')
+            return
+        self.core.on_frame(Frame(_ns(msg.header.stamp), msg.area, msg.dx,
+                                 msg.largest_component_fraction, msg.valid, msg.gate_reason))
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        q, pos = msg.pose.orientation, msg.pose.position
+        try:
+            R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
+        except ValueError:
+            self._drop('fr5/tcp_pose: bad quaternion')
+            return
+        p = np.array([pos.x, pos.y, pos.z])
+        if not np.all(np.isfinite(p)):
+            self._drop('fr5/tcp_pose: non-finite position')
+            return
+        self.core.on_pose(Pose(p, R), _ns(msg.header.stamp))
+
+    def _on_force(self, msg: ForceState) -> None:
+        self.core.on_force(msg.force_norm_n, _ns(msg.header.stamp))
+
+    def _tick(self) -> None:
+        now = self.get_clock().now()
+        out = self.core.step(now.nanoseconds)
+        stamp = now.to_msg()
+        cmd = TwistStamped()
+        cmd.header.stamp = stamp
+        cmd.header.frame_id = self.params.probe_frame
+        t = cmd.twist
+        t.linear.x, t.linear.y, t.linear.z = out.twist[0], out.twist[1], 0.0
+        t.angular.x, t.angular.y, t.angular.z = out.twist[3], out.twist[4], out.twist[5]
+        self._cmd_pub.publish(cmd)
+        self._state_pub.publish(state_message(out, stamp, self.params.probe_frame))
+        s = out.status
+        if s.mode != self._last_mode:
+            self._last_mode = s.mode
+            self.get_logger().info(f'{s.mode.name}: {s.reason}')
+
+
+def state_message(out: Output, stamp, frame_id: str) -> DimcState:
+    s = out.status
+    msg = DimcState(mode=int(s.mode), find_pass=s.find_pass, axis=s.axis,
+                    search_range=float(s.search_range),
+                    area=float(s.area) if math.isfinite(s.area) else 0.0,
+                    dx=float(s.dx) if math.isfinite(s.dx) else 0.0,
+                    best_area=float(s.best_area), best_coords=[float(v) for v in s.best_coords],
+                    coords=[float(v) for v in s.coords],
+                    total_rotation_deg=float(s.total_rotation_deg),
+                    cumulative_correction=float(s.cumulative_correction),
+                    task_view=bool(s.task_view), commanding=any(v != 0.0 for v in out.twist),
+                    reason=s.reason, hold_reason=s.hold_reason)
+    if s.best_pose is not None:
+        msg.best_position_m = [float(v) for v in s.best_pose.p]
+        msg.best_orientation = list(matrix_to_quaternion(s.best_pose.R))
+    else:
+        msg.best_orientation = [0.0, 0.0, 0.0, 1.0]
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    return msg
+
+
+main = main_for('dimc_controller', DimcNode)
