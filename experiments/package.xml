@@ -11,8 +11,15 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>dimc_controller</exec_depend>
+  <exec_depend>force_admittance</exec_depend>
+  <exec_depend>fr5_bridge</exec_depend>
+  <exec_depend>fr5_emulator</exec_depend>
   <exec_depend>rus_common</exec_depend>
   <exec_depend>rus_interfaces</exec_depend>
+  <exec_depend>safety_supervisor</exec_depend>
+  <exec_depend>sim_phantom</exec_depend>
+  <exec_depend>us_perception</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>

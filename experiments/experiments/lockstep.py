@@ -1,0 +1,322 @@
+"""Lockstep composition of the closed loop in one process, deterministic and faster than real time.
+
+The same cores as the live graph, stepped on one simulated clock (int ns):
+
+    World (1 kHz physics, F/T) ── Fr5Controller (the emulator's controller, no sockets)
+      │ every state period (8 ms): the bridge's conversions — ft_sensor_data (tool frame, tared)
+      │   → gravity compensation (fr5_bridge.payload) → |F|; tcp_pose → Pose
+      │   → force_admittance core → safety_supervisor core (on_wrench, on_force_cmd, step)
+      │   → fr5_bridge servo shaping (twist_to_increment, limit_increment) → ServoCart mode 2
+      │ every frame period (100 ms): B-mode synthesizer → us_perception pipeline (U-Net) →
+      │   features, delivered ``features_latency_s`` later
+      └ every control period (100 ms): the commander (DIMC, the self-probe, or nothing) → its
+        twist → supervisor.on_dimc
+
+What the live graph adds is transport: DDS between processes and TCP to the emulator. The
+activation, tare and ServoCart calls are the bridge's own (``fr5_bridge.session``), dispatched
+straight into the controller. Ground truth (exact mask, true contact force) is recorded beside
+what the controllers saw, for scoring only; no commander reads it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from dimc_controller.axes import Pose, quaternion_to_matrix
+from force_admittance.admittance import admittance_vz, force_norm
+from force_admittance.params import AdmittanceParams
+from fr5_bridge.convert import pose_to_si
+from fr5_bridge.params import BridgeParams
+from fr5_bridge.servo import limit_increment, twist_to_increment
+from fr5_bridge.session import activation_calls, servo_cart_params
+from fr5_emulator.controller import Fr5Controller
+from rus_common.schema import from_params_file
+from safety_supervisor.params import SupervisorParams
+from safety_supervisor.supervisor import Level, SafetySupervisor
+from sim_phantom.ultrasound import BModeSynthesizer
+from sim_phantom.world import DT_S, World, WorldConfig
+from us_perception.features import Features
+from us_perception.params import PerceptionParams
+from us_perception.pipeline import PerceptionPipeline
+from us_perception.segmenters import make_segmenter
+
+NS = 1_000_000_000
+Twist = tuple[float, float, float, float, float, float]
+ZERO: Twist = (0.0,) * 6
+
+
+class Commander(Protocol):
+    """What the rig drives: DIMC, the self-probe, or a scripted stand-in."""
+
+    def on_pose(self, pose: Pose, t_ns: int) -> None: ...
+
+    def on_force(self, force_norm_n: float, t_ns: int) -> None: ...
+
+    def on_features(self, features: Features, stamp_ns: int) -> None: ...
+
+    def step(self, t_ns: int) -> Twist: ...
+
+
+@dataclass(frozen=True)
+class RigParams:
+    """The nodes' parameters as the live graph reads them (``config/<node>.yaml``)."""
+
+    supervisor: SupervisorParams
+    admittance: AdmittanceParams
+    bridge: BridgeParams
+    perception: PerceptionParams
+
+    @classmethod
+    def from_config(cls, config_dir: Path, **overrides: dict) -> RigParams:
+        def load(schema, node, file=None):
+            return from_params_file(schema, config_dir / f'{file or node}.yaml', node,
+                                    overrides.get(node))
+        return cls(supervisor=load(SupervisorParams, 'safety_supervisor'),
+                   admittance=load(AdmittanceParams, 'force_admittance'),
+                   bridge=load(BridgeParams, 'fr5_bridge'),
+                   perception=load(PerceptionParams, 'us_perception'))
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    world: WorldConfig = field(default_factory=lambda: WorldConfig(scene='bladder_phantom'))
+    frame_period_s: float = 0.1
+    control_period_s: float = 0.1
+    features_latency_s: float = 0.03     # about the perception node's frame -> features time
+    control_phase_s: float = 0.05        # control ticks fall between frames, as in the graph
+
+
+@dataclass
+class Trace:
+    """What happened, sampled per frame (features, truth) and per state period (force)."""
+
+    frame_t_ns: list[int] = field(default_factory=list)
+    area: list[float] = field(default_factory=list)
+    dx: list[float] = field(default_factory=list)
+    largest_fraction: list[float] = field(default_factory=list)
+    valid: list[bool] = field(default_factory=list)
+    gate_reason: list[str] = field(default_factory=list)
+    true_area_px: list[int] = field(default_factory=list)   # exact mask pixels (polar)
+    force_t_ns: list[int] = field(default_factory=list)
+    force_n: list[float] = field(default_factory=list)      # measured |F| (compensated)
+    true_force_n: list[float] = field(default_factory=list)
+    level: list[int] = field(default_factory=list)
+    level_changes: list[tuple[int, int, str]] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v) for k, v in vars(self).items() if k != 'level_changes'}
+
+
+def pose_of(tcp_pose_mm_deg) -> Pose:
+    """A controller TCP pose (mm, deg) as the bridge publishes it, then as DIMC reads it."""
+    (x, y, z), q = pose_to_si(tcp_pose_mm_deg)
+    return Pose(np.array([x, y, z]), quaternion_to_matrix(*q))
+
+
+class LockstepRig:
+    """One episode's world and stack. ``compensate(ft6, pose)`` turns the tared tool-frame F/T
+    into the published wrench (the bridge's payload compensation; identity when None)."""
+
+    def __init__(self, params: RigParams, config: RigConfig = RigConfig(),
+                 compensate: Callable[[np.ndarray, Pose], np.ndarray] | None = None) -> None:
+        self.params, self.config = params, config
+        self.world = World(config.world)
+        b = params.bridge
+        self.controller = Fr5Controller(self.world, state_period_ms=b.state_period_ms)
+        self.supervisor = SafetySupervisor(params.supervisor)
+        pc = params.perception.pipeline_config()
+        from us_perception.geometry import ScanConverter
+        conv = ScanConverter(pc.geometry)
+        seg = make_segmenter(params.perception.segmenter, model_path=None,
+                             threads=params.perception.threads, shape=conv.sector_shape,
+                             sector_mask=conv.sector)
+        self.perception = PerceptionPipeline(pc, seg)
+        self.synth = BModeSynthesizer(seed=config.world.seed)
+        self.compensate = compensate
+        self.limits = b.servo_limits()
+        self.t_ns = 0
+        self.frames = 0
+        self.trace = Trace()
+        self._increment = (0.0,) * 6
+        self._pending: list[tuple[int, Features]] = []
+        self._state_ns = b.state_period_ms * 1_000_000
+        self._servo_started = False
+        self._activate()
+
+    def _dispatch(self, method: str, params) -> object:
+        with self.controller.lock:
+            out = self.controller.dispatch(method, list(params))
+        if isinstance(out, int) and out != 0:
+            raise RuntimeError(f'{method}{tuple(params)} -> error {out}')
+        if isinstance(out, list) and out and out[0] != 0:
+            raise RuntimeError(f'{method}{tuple(params)} -> error {out[0]}')
+        return out
+
+    def _activate(self) -> None:
+        """The bridge's activation sequence, tare included, then a few settled state periods."""
+        for call in activation_calls(self.params.bridge.session_config(), tare=False):
+            self._dispatch(call.method, call.params)
+        self._advance(int(0.2 * NS))
+        for call in activation_calls(self.params.bridge.session_config(), tare=True)[-2:]:
+            self._dispatch(call.method, call.params)
+        self.tare_pose = pose_of(self.controller.snapshot().tcp_pose)
+
+    def _advance(self, dt_ns: int) -> None:
+        end = self.t_ns + dt_ns
+        step_ns = int(DT_S * NS)
+        while self.t_ns < end:
+            self.controller.tick(self.t_ns)
+            self.world.step(DT_S)
+            self.t_ns += step_ns
+
+    def run(self, duration_s: float, commander: Commander | None = None,
+            on_frame: Callable[[LockstepRig, Features], None] | None = None) -> Trace:
+        """Step the loop for ``duration_s`` of simulated time."""
+        cfg = self.config
+        end = self.t_ns + int(round(duration_s * NS))
+        frame_ns = int(round(cfg.frame_period_s * NS))
+        control_ns = int(round(cfg.control_period_s * NS))
+        latency_ns = int(round(cfg.features_latency_s * NS))
+        next_frame = self.t_ns
+        next_control = self.t_ns + int(round(cfg.control_phase_s * NS))
+        next_state = self.t_ns
+        step_ns = int(DT_S * NS)
+        while self.t_ns < end:
+            t = self.t_ns
+            if t >= next_state:
+                next_state += self._state_ns
+                self._state_period(t, commander)
+            if t >= next_frame:
+                next_frame += frame_ns
+                feats = self._frame(t)
+                self._pending.append((t + latency_ns, t, feats))
+                if on_frame is not None:
+                    on_frame(self, feats)
+            while self._pending and self._pending[0][0] <= t:
+                _, stamp, feats = self._pending.pop(0)
+                if commander is not None:
+                    commander.on_features(feats, stamp)     # stamped with the frame's time
+            if t >= next_control:
+                next_control += control_ns
+                if commander is not None:
+                    self.supervisor.on_dimc(commander.step(t), t)
+            self.controller.tick(t)
+            self.world.step(DT_S)
+            self.t_ns += step_ns
+        return self.trace
+
+    def _state_period(self, t: int, commander: Commander | None) -> None:
+        snap = self.controller.snapshot()
+        pose = pose_of(snap.tcp_pose)
+        ft = np.asarray(snap.ft_data, dtype=float)
+        if self.compensate is not None:
+            ft = self.compensate(ft, pose)
+        f = ft[:3]
+        norm = force_norm(tuple(f))
+        out = admittance_vz(norm, self.params.admittance)
+        self.supervisor.on_force_cmd(out.vz_m_s, t)
+        self.supervisor.on_wrench(tuple(f), t)
+        if commander is not None:
+            commander.on_pose(pose, t)
+            commander.on_force(norm, t)
+        sup = self.supervisor.step(t)
+        tr = self.trace
+        if not tr.level or tr.level[-1] != int(sup.level):
+            tr.level_changes.append((t, int(sup.level), sup.reason))
+        tr.force_t_ns.append(t)
+        tr.force_n.append(norm)
+        tr.true_force_n.append(float(np.linalg.norm(self.world.contact_force_world())))
+        tr.level.append(int(sup.level))
+        self._servo(sup.twist)
+
+    def _servo(self, twist: Twist) -> None:
+        b = self.params.bridge
+        inc = limit_increment(twist_to_increment(twist, b.cmd_period_s), self._increment,
+                              self.limits)
+        self._increment = inc
+        if not self._servo_started:
+            self._dispatch('ServoMoveStart', ())
+            self._servo_started = True
+        self._dispatch('ServoCart', servo_cart_params(inc, b.cmd_period_s))
+
+    def _frame(self, t: int) -> Features:
+        with self.controller.lock:
+            scene = self.world.us_scene()
+        frame = self.synth.render(scene, self.frames)
+        self.frames += 1
+        result = self.perception.process(np.ascontiguousarray(frame.polar.T))
+        f = result.features
+        tr = self.trace
+        tr.frame_t_ns.append(t)
+        tr.area.append(f.area)
+        tr.dx.append(f.dx)
+        tr.largest_fraction.append(f.largest_component_fraction)
+        tr.valid.append(f.valid)
+        tr.gate_reason.append(f.gate_reason)
+        tr.true_area_px.append(int(frame.mask.sum()))
+        self.last_frame = frame
+        return f
+
+    def level_now(self) -> Level:
+        return Level(self.trace.level[-1]) if self.trace.level else Level.FAULT
+
+
+def force_in_band(trace: Trace, target_n: float, band_n: float, from_s: float = 0.0) -> float:
+    """Fraction of state periods after ``from_s`` whose true contact force is within
+    ``target_n +- band_n``."""
+    t = np.asarray(trace.force_t_ns) * 1e-9
+    f = np.asarray(trace.true_force_n)
+    sel = t >= t[0] + from_s if len(t) else t
+    if not np.any(sel):
+        return math.nan
+    return float(np.mean(np.abs(f[sel] - target_n) <= band_n))
+
+
+class DimcCommander:
+    """The DIMC core as the rig's commander; keeps every tick's status."""
+
+    def __init__(self, dimc) -> None:
+        from dimc_controller.controller import Frame
+        self._frame = Frame
+        self.dimc = dimc
+        self.statuses: list[tuple[int, object]] = []
+
+    def on_pose(self, pose: Pose, t_ns: int) -> None:
+        self.dimc.on_pose(pose, t_ns)
+
+    def on_force(self, force_norm_n: float, t_ns: int) -> None:
+        self.dimc.on_force(force_norm_n, t_ns)
+
+    def on_features(self, f: Features, stamp_ns: int) -> None:
+        self.dimc.on_frame(self._frame(stamp_ns, f.area, f.dx, f.largest_component_fraction,
+                                       f.valid, f.gate_reason))
+
+    def step(self, t_ns: int) -> Twist:
+        out = self.dimc.step(t_ns)
+        self.statuses.append((t_ns, out.status))
+        return out.twist
+
+
+class SelfProbeCommander:
+    """The self-probe core as the rig's commander."""
+
+    def __init__(self, probe) -> None:
+        self.probe = probe
+
+    def on_pose(self, pose: Pose, t_ns: int) -> None:
+        self.probe.on_pose(pose, t_ns)
+
+    def on_force(self, force_norm_n: float, t_ns: int) -> None:
+        pass
+
+    def on_features(self, f: Features, stamp_ns: int) -> None:
+        self.probe.on_frame(stamp_ns, f.area, f.dx, f.valid)
+
+    def step(self, t_ns: int) -> Twist:
+        return self.probe.step(t_ns)
