@@ -6,7 +6,8 @@ servo thread and the XML-RPC calls are :class:`~fr5_bridge.runner.SessionRunner`
 adds ROS only:
 
 - the **state reader** (:class:`~fr5_bridge.client.StateLink`) hands each valid frame to the
-  session and publishes ``ft/wrench`` (when the session says the frame is tared),
+  session and publishes ``ft/wrench`` (when the session says the frame is tared, as the
+  session gives it: without the payload's weight when ``payload_mass_kg`` is set),
   ``fr5/joint_states`` and ``fr5/tcp_pose`` straight from its thread (no executor hop), stamped
   with the host receive time on the node clock (:mod:`rus_common.stamps`: one clock offset,
   stamps that only increase);
@@ -91,6 +92,10 @@ class Fr5BridgeNode(Node):
             f'FR5 bridge, backend {p.backend}: {self.host} rpc {p.rpc_port} state '
             f'{p.state_port}; servo {p.cmd_period_s * 1e3:g} ms, caps {p.max_step_mm:g} mm / '
             f'{p.max_step_deg:g} deg per step, cmd timeout {p.cmd_timeout_s * 1e3:g} ms')
+        pl = p.payload
+        self._log.info(f'ft/wrench gravity compensation: {pl.mass_kg:g} kg at '
+                       f'{", ".join(f"{v:g}" for v in pl.cog_mm)} mm from the TCP'
+                       if pl.active else 'ft/wrench gravity compensation off (payload_mass_kg 0)')
         self.link.start()
         self.runner.start()
 
@@ -157,7 +162,7 @@ class Fr5BridgeNode(Node):
             w = WrenchStamped()
             w.header.stamp = stamp
             w.header.frame_id = self.params.probe_frame
-            f = state.ft
+            f = verdict.wrench
             w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f[0], f[1], f[2]
             w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = f[3], f[4], f[5]
             self._wrench_pub.publish(w)

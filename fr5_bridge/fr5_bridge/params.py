@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from fr5_bridge.payload import Payload
 from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
 from fr5_bridge.servo import ServoLimits
 from fr5_bridge.session import SessionConfig
@@ -21,6 +22,7 @@ from rus_common.schema import ParameterValueError, param, validate
 BACKEND_HOSTS = {'sim': SIM_HOST, 'fr5': DEFAULT_ARM_HOST}
 HARD_MAX_CMD_TIMEOUT_S = 0.2
 HARD_MAX_STATE_TIMEOUT_S = 0.5
+MAX_PAYLOAD_KG = 5.0           # the FR5's rated payload
 # The probe TCP of the simulated probe: its face 185 mm along flange z, axes = flange axes.
 DEFAULT_TOOL_COORD = (0.0, 0.0, 185.0, 0.0, 0.0, 0.0)
 
@@ -83,6 +85,20 @@ class BridgeParams:
     auto_enable: bool = param(True, 'Run the activation sequence at start and after a link loss '
                               'or a cleared fault; false: only fr5/enable activates',
                               read_only=True)
+    payload_mass_kg: float = param(0.0, 'Mass the F/T sensor carries (the probe below the '
+                                   'sensor), for the gravity compensation of ft/wrench; 0 = '
+                                   'off. Identify it with fr5_payload_identify', unit='kg',
+                                   minimum=0.0, maximum=MAX_PAYLOAD_KG, read_only=True)
+    payload_cog_x_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
+                                    'TCP, probe frame: x', unit='mm', minimum=-500.0,
+                                    maximum=500.0, read_only=True)
+    payload_cog_y_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
+                                    'TCP, probe frame: y', unit='mm', minimum=-500.0,
+                                    maximum=500.0, read_only=True)
+    payload_cog_z_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
+                                    'TCP, probe frame: z (negative: above the face, towards '
+                                    'the flange)', unit='mm', minimum=-500.0, maximum=500.0,
+                                    read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -114,6 +130,12 @@ class BridgeParams:
         return [self.tool_x_mm, self.tool_y_mm, self.tool_z_mm,
                 self.tool_rx_deg, self.tool_ry_deg, self.tool_rz_deg]
 
+    @property
+    def payload(self) -> Payload:
+        """The gravity compensation's payload (mass 0: off)."""
+        return Payload.from_params(self.payload_mass_kg, (
+            self.payload_cog_x_mm, self.payload_cog_y_mm, self.payload_cog_z_mm))
+
     def servo_limits(self) -> ServoLimits:
         names = {f.name for f in dataclasses.fields(ServoLimits)}
         return ServoLimits(**{n: getattr(self, n) for n in names})
@@ -121,4 +143,5 @@ class BridgeParams:
     def session_config(self) -> SessionConfig:
         return SessionConfig(tool_id=self.tool_id, tool_coord=tuple(self.tool_coord),
                              state_period_ms=self.state_period_ms,
-                             tare_at_start=self.tare_at_start, auto_enable=self.auto_enable)
+                             tare_at_start=self.tare_at_start, auto_enable=self.auto_enable,
+                             payload=self.payload)

@@ -21,6 +21,14 @@ Session rules:
 - **Tare gating**: no ``ft/wrench`` before the start-up tare (``tare_at_start``) nor for the
   frames sampled before a tare completed; ``fr5/tare`` is refused while servoing (a tare in
   contact would make the pressing force read zero).
+- **Gravity compensation** (a payload in :class:`SessionConfig`, :mod:`fr5_bridge.payload`):
+  the tare orientation is the tool orientation of the newest frame when a tare (start-up or
+  ``fr5/tare``; the bridge is not servoing during one) completes, or, when there is no fresh
+  frame then (the start-up tare may run before the state link is up), of the first frame
+  sampled after it. Every wrench published from then on has the payload's weight at that
+  frame's orientation, relative to the tare's, removed. Without a tare by the bridge
+  (``tare_at_start`` false, none yet) the zero's pose is unknown and the wrench is passed as
+  it is.
 - **Controller restart**: a rebooted controller has lost the F/T zero (and its tool frame, servo
   state). The bridge's evidence (the protocol has no uptime or boot counter):
 
@@ -51,6 +59,7 @@ from fr5_bridge.errors import (
     link_in_doubt,
     wants_older_form,
 )
+from fr5_bridge.payload import GravityCompensator, Payload, tool_rotation
 from fr5_bridge.protocol import RobotState
 from fr5_bridge.servo import (
     ZERO6,
@@ -88,6 +97,7 @@ class SessionConfig:
     activation_backoff_min_s: float = 0.2
     activation_backoff_max_s: float = 2.0
     tare_settle_s: float = 0.1            # between FT_SetZero(0) and FT_SetZero(1)
+    payload: Payload = Payload(0.0)       # what the F/T sensor carries; mass 0: no compensation
 
 
 # ====================================================================== controller calls
@@ -215,6 +225,7 @@ class Decision(NamedTuple):
 class StateVerdict(NamedTuple):
     publish_wrench: bool           # the frame's F/T is tared: publish ft/wrench
     alarm: str = ''                # a restart detected on this frame: log as an error
+    wrench: Vec6 = ZERO6           # what to publish (publish_wrench): the F/T, compensated
 
 
 class Fingerprint(NamedTuple):
@@ -264,6 +275,8 @@ class BridgeSession:
         self._fingerprint: Fingerprint | None = None
         self._backoff = Backoff(cfg.activation_backoff_min_s, cfg.activation_backoff_max_s)
         self._period_ns = cfg.state_period_ms * 1_000_000
+        self.gravity = GravityCompensator(cfg.payload) if cfg.payload.active else None
+        self._capture_tare_pose = False
 
     # ------------------------------------------------------------------ what the node reads
     def robot_enabled(self) -> bool:
@@ -314,7 +327,20 @@ class BridgeSession:
         self._streamed = self._streamed or self._armed
         if state.estop and self.held not in (HELD_DISABLED, HELD_RESTART):
             self.held = HELD_ESTOP
-        return StateVerdict(self.tare_valid and t_ns >= self._wrench_from_ns, alarm)
+        publish = self.tare_valid and t_ns >= self._wrench_from_ns
+        return StateVerdict(publish, alarm, self._wrench(state) if publish else state.ft)
+
+    def _wrench(self, state: RobotState) -> Vec6:
+        """The frame's F/T without the payload's weight (as it is when there is no payload or
+        no tare orientation)."""
+        g = self.gravity
+        if g is None:
+            return state.ft
+        rotation = tool_rotation(state.tcp_pose)
+        if self._capture_tare_pose:
+            self._capture_tare_pose = False
+            g.set_tare(rotation)
+        return g.compensate(state.ft, rotation) if g.ready else state.ft
 
     def on_link(self, t_ns: int, up: bool, refused: bool = False) -> str:
         """The state link: a connection began (``up``), ended, or a connect failed. Returns an
@@ -451,6 +477,15 @@ class BridgeSession:
         self.tare_lost_reason = ''
         self._startup_tare_pending = False
         self._wrench_from_ns = t_ns + 2 * self._period_ns
+        g, st = self.gravity, self.last_state
+        if g is None:
+            return
+        if st is not None and self.state_age_s(t_ns) * 1e9 <= 2 * self._period_ns:
+            g.set_tare(tool_rotation(st.tcp_pose))     # the pose the zero was taken in
+            self._capture_tare_pose = False
+        else:
+            g.clear_tare()
+            self._capture_tare_pose = True             # the first frame sampled after it
 
     def tare_failed(self, t_ns: int, exc: ControllerRpcError) -> str:
         """A tare failed part-way: the zero is unknown until a tare succeeds."""

@@ -339,6 +339,46 @@ def test_start_up_tare_comes_before_the_first_wrench(rig, tare_at_start) -> None
         assert not [c for c in r.ctrl.calls if c[0] == 'FT_SetZero']
 
 
+def hanging_probe(flange_T_base: np.ndarray) -> np.ndarray:
+    """A sensor at the flange holding 0.3 kg 97.5 mm along the flange axis (87.5 mm above the
+    185 mm TCP): minus the weight's wrench about the sensor, in sensor axes."""
+    w = flange_T_base[:3, :3].T @ np.array([0.0, 0.0, -0.3 * 9.80665])
+    return np.concatenate([-w, -np.cross([0.0, 0.0, 0.0975], w)])
+
+
+def _move_j(r, offset_tool: tuple) -> None:
+    """MoveJ from where the arm is by a tool-frame offset [mm, deg], non-blocking; wait."""
+    q = [float(v) for v in r.ctrl.joint_target_deg]
+    assert r.ctrl.dispatch('MoveJ', (q, [0.0] * 6, 1, 0, 100.0, 0.0, 100.0, [0.0] * 4, 0.0, 2,
+                                     list(offset_tool))) == 0
+    assert r.spin(lambda: r.ctrl.motion_done, 3.0)
+    r.wait(0.15)
+
+
+def _force_n(r) -> float:
+    return max(math.hypot(w.wrench.force.x, w.wrench.force.y, w.wrench.force.z)
+               for w in r.wrenches[-10:])
+
+
+@pytest.mark.parametrize('mass_kg', [0.0, 0.3], ids=['off', 'compensated'])
+def test_the_wrench_is_gravity_compensated_when_the_probe_tilts(rig, mass_kg) -> None:
+    r = rig(ft_model=hanging_probe, payload_mass_kg=mass_kg, payload_cog_z_mm=-87.5)
+    assert r.spin(lambda: r.node.activated and len(r.wrenches) > 5, 3.0)
+    assert _force_n(r) < 1e-6                                 # tared in the working pose
+    _move_j(r, (0.0, 0.0, 0.0, 20.0, 0.0, 0.0))               # 20 deg about the probe's x
+    one_n = 2 * 0.3 * 9.80665 * math.sin(math.radians(10.0))
+    assert _force_n(r) == (pytest.approx(one_n, rel=1e-3) if mass_kg == 0.0 else
+                           pytest.approx(0.0, abs=1e-6))
+    # fr5/tare in the tilted pose: that pose is the reference from then on.
+    assert r.call(Trigger, 'fr5/tare', Trigger.Request()).success
+    _move_j(r, (0.0, 0.0, 0.0, -20.0, 0.0, 0.0))              # back to the working pose
+    assert _force_n(r) == (pytest.approx(one_n, rel=1e-3) if mass_kg == 0.0 else
+                           pytest.approx(0.0, abs=1e-6))
+    if mass_kg:
+        w = r.wrenches[-1].wrench.torque
+        assert math.hypot(w.x, w.y, w.z) < 1e-6
+
+
 RAW_BIAS = (0.0, 0.0, 3.0, 0.0, 0.0, 0.0)     # a +3 N raw F/T bias the tare removes
 
 

@@ -35,16 +35,30 @@ def test_defaults_and_host_by_backend() -> None:
     (dict(probe_frame=''), 'probe_frame'),
     (dict(rpc_port=0), 'rpc_port'),
     (dict(cmd_timeout_s=0.5), 'cmd_timeout_s'),              # beyond the hard limit
+    (dict(payload_mass_kg=-0.1), 'payload_mass_kg'),
+    (dict(payload_mass_kg=6.0), 'payload_mass_kg'),           # beyond the FR5's 5 kg
+    (dict(payload_cog_z_mm=600.0), 'payload_cog_z_mm'),
 ])
 def test_bad_values_name_the_parameter(change: dict, name: str) -> None:
     with pytest.raises(ParameterValueError, match=f"'{name}'"):
         BridgeParams(**change)
 
 
-def test_shipped_yaml_holds_exactly_the_defaults() -> None:
+PAYLOAD_KEYS = ('payload_mass_kg', 'payload_cog_x_mm', 'payload_cog_y_mm', 'payload_cog_z_mm')
+
+
+def test_shipped_yaml_holds_the_defaults_and_the_sim_probes_payload() -> None:
     values = yaml.safe_load(CONFIG.read_text())['fr5_bridge']['ros__parameters']
     defaults = {f.name: f.default for f in dataclasses.fields(BridgeParams)}
-    assert values == defaults
+    payload = {k: values.pop(k) for k in PAYLOAD_KEYS}
+    assert values == {k: v for k, v in defaults.items() if k not in PAYLOAD_KEYS}
+    # Identified against the simulator (fr5_payload_identify): the model's probe below the F/T
+    # site is 0.300 kg, its centre of mass 87.5 mm above the TCP on the beam axis.
+    assert payload['payload_mass_kg'] == pytest.approx(0.300, rel=0.01)
+    cog = [payload[k] for k in PAYLOAD_KEYS[1:]]
+    assert cog == pytest.approx([0.0, 0.0, -87.5], abs=2.0)
+    assert BridgeParams(**values, **payload).payload.active
+    assert not BridgeParams().payload.active                 # off unless configured
 
 
 def test_rpy_quaternion_is_rz_ry_rx() -> None:

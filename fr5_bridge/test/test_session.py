@@ -4,12 +4,15 @@ that never sees motion after an e-stop or a restart without the operator's conse
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from hypothesis import settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, rule
 
 from fr5_bridge.errors import RpcCallError, RpcFault, RpcLinkError, RpcTimeout
+from fr5_bridge.payload import GravityCompensator, Payload, tool_rotation
 from fr5_bridge.protocol import RobotState
 from fr5_bridge.servo import ServoLimits
 from fr5_bridge.session import (
@@ -302,6 +305,61 @@ def test_a_failed_tare_leaves_the_zero_unknown_until_one_succeeds() -> None:
     r.s.request_tare(r.t)
     r.s.tare_done(r.t)
     assert r.s.request_enable(r.t).ok
+
+
+# ---------------------------------------------------------------------- gravity compensation
+DOWN = (-497.0, -102.0, 292.0, 180.0, 0.0, 90.0)      # probe pointing down
+TILTED = (-497.0, -102.0, 292.0, 160.0, 0.0, 90.0)    # 20 deg about base x
+
+
+def test_the_wrench_is_compensated_against_the_pose_of_each_tare() -> None:
+    probe = Payload(0.3, (0.0, 0.0, -0.0875))
+    cfg = SessionConfig(payload=probe)
+    r = Rig(cfg)
+    r.s.on_link(0, up=True)
+    assert r.period(tcp_pose=DOWN).do is Do.ACTIVATE
+    r.s.activation_done(r.t, tared=True)
+    r.t += 2 * PERIOD
+    zero = (0.0,) * 6
+    v = r.s.on_state(frame(tcp_pose=DOWN, ft=zero), r.t)      # the tare pose
+    assert v.publish_wrench and v.wrench == pytest.approx(zero, abs=1e-12)
+    # Tilted 20 deg: the tared reading holds the weight's change, the published wrench not.
+    weight = GravityCompensator(probe)
+    weight.set_tare(tool_rotation(DOWN))
+    change = weight.correction(tool_rotation(TILTED))
+    assert math.hypot(*change[:3]) == pytest.approx(2 * 0.3 * 9.80665 * math.sin(math.radians(10)))
+    contact = (0.0, 0.0, 2.0, 0.0, 0.0, 0.0)
+    tared = tuple(c + d for c, d in zip(contact, change, strict=True))
+    r.t += PERIOD
+    v = r.s.on_state(frame(tcp_pose=TILTED, ft=tared), r.t)
+    assert v.wrench == pytest.approx(contact, abs=1e-12)
+    # fr5/tare in the tilted pose: the newest frame when it completes gives the reference,
+    # even when the arm moves away before the first frame sampled after it.
+    r.s.request_stop(r.t)
+    assert r.s.request_tare(r.t).ok
+    assert not r.s.on_state(frame(tcp_pose=TILTED, ft=tared), r.t).publish_wrench
+    r.s.tare_done(r.t)
+    r.t += 2 * PERIOD
+    back = tuple(-c for c in change)
+    v = r.s.on_state(frame(tcp_pose=DOWN, ft=back), r.t)
+    assert v.publish_wrench and v.wrench == pytest.approx(zero, abs=1e-12)
+    # A tare long after the last frame (link down): the first frame sampled after it.
+    r.s.request_tare(r.t)
+    r.t += 10 * PERIOD
+    r.s.tare_done(r.t)
+    assert not r.s.gravity.ready
+    r.t += 2 * PERIOD
+    assert r.s.on_state(frame(tcp_pose=DOWN, ft=zero), r.t).wrench == pytest.approx(zero)
+    assert r.s.gravity.tare_rotation == tool_rotation(DOWN)
+
+
+def test_without_a_payload_or_a_tare_the_wrench_passes_as_it_is() -> None:
+    ft = (0.1, 0.2, 0.3, 0.01, 0.02, 0.03)
+    r = Rig(SessionConfig(tare_at_start=False, payload=Payload(0.3, (0.0, 0.0, -0.09))))
+    assert r.s.on_state(frame(tcp_pose=TILTED, ft=ft), 0).wrench == ft   # zero's pose unknown
+    r = Rig().up()
+    assert r.s.gravity is None
+    assert r.s.on_state(frame(tcp_pose=TILTED, ft=ft), r.t + 3 * PERIOD).wrench == ft
 
 
 # ---------------------------------------------------------------------- controller restart
