@@ -20,6 +20,7 @@ setup(
     entry_points={
         'console_scripts': [
             'fr5_bridge = fr5_bridge.node:main',
+            'fr5_payload_identify = fr5_bridge.identify:main',
         ],
     },
 )
