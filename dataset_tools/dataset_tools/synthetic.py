@@ -50,7 +50,7 @@ class SynthParams:
 
     latency_s: float = 0.20
     axis: int = 1                      # 0: theta_x, 1: theta_y, 2: theta_z
-    sign: int = -1                     # corrective theta has sign sign * sign(dx)
+    sign: int = 1                      # corrective theta has sign sign * sign(dx) (the robot's)
     dead_band: float = 0.03
     p_correct: float = 0.92
     plant_per_deg: float = 0.012       # |d dx / d theta| on the corrective axis

@@ -16,9 +16,9 @@ from dataset_tools.synthetic import SynthParams, write_corpus
 
 AXES = ('theta_x', 'theta_y', 'theta_z')
 TRUTHS = {
-    'paper': SynthParams(latency_s=0.20, axis=1, sign=-1, dead_band=0.03, p_correct=0.92,
+    'paper': SynthParams(latency_s=0.20, axis=1, sign=1, dead_band=0.03, p_correct=0.92,
                          session_s=30.0, still_s=(0.6, 1.2), move_s=(0.5, 3.0), seed=11),
-    'other': SynthParams(latency_s=0.12, axis=0, sign=1, dead_band=0.05, p_correct=0.85,
+    'other': SynthParams(latency_s=0.12, axis=0, sign=-1, dead_band=0.05, p_correct=0.85,
                          session_s=30.0, still_s=(0.6, 1.2), move_s=(0.5, 3.0), seed=12),
 }
 CONFIG = AnalysisConfig(backend='classical', workers=2, progress=False)

@@ -23,7 +23,7 @@ from sim_datasets.demos import (
     n_chunks,
     simulate_session,
 )
-from sim_datasets.demos.params import SCENARIO_DIR
+from sim_datasets.demos.params import SCENARIO_DIR, OperatorParams
 from sim_datasets.demos.trajectory import profile
 
 SCENARIOS = ('demo_paper', 'demo_flipped', 'demo_yaw')
@@ -62,7 +62,7 @@ def test_scenarios_load_and_differ():
     assert len(truths) == len(cfgs)
     paper = load_scenario('demo_paper')
     assert paper.sessions == 268 and paper.operator.corrective_axis == 'theta_y'
-    assert paper.operator.sign == -1 and paper.operator.dead_band == 0.03
+    assert paper.operator.dead_band == 0.03      # the sign: test_demonstrated_sign_is_the_robots
     assert paper.timing.latency_ms == 200.0
     assert DemoConfig.from_dict(paper.to_dict()) == paper
 
@@ -230,6 +230,50 @@ def test_corrective_moves_follow_the_model(corpora, name):
             if m['dx_post'] is not None and abs(m['dx_pre']) > 0.05:
                 assert abs(m['dx_post']) < abs(m['dx_pre'])
     assert n_corr >= 3
+
+
+def _plant_per_deg(pivot_height_m: float, depth_m: float = 0.056) -> float:
+    """d dx / d theta_y (per degree) of the synthesizer's image, the lumen under the face at
+    ``depth_m``, for the probe turned +-3 deg about a point ``pivot_height_m`` above its face
+    (0: the robot's rotation about the TCP), by the generator's own trajectory and perception."""
+    from sim_datasets.demos.session import BASE_R, _perception
+    from sim_datasets.demos.trajectory import Move, Trajectory, Tremor
+    from sim_phantom.ultrasound import BModeSynthesizer, ConvexProbe, UsScene
+    from sim_phantom.world import lumen_radii_m
+    percept = _perception()
+    synth = BModeSynthesizer(ConvexProbe(), seed=1)
+    still = Tremor(np.zeros((1, 3)), np.ones((1, 3)), np.zeros((1, 3)))
+    dx = []
+    for th in (-3.0, 3.0):
+        traj = Trajectory(BASE_R, np.zeros(3), pivot_height_m, 0.12, still)
+        traj.append(Move(0, 1_000_000_000, (0.0, th, 0.0), (0.0, 0.0, 0.0)))
+        R, p = traj.nominal(np.array([2_000_000_000]))
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R[0], p[0]
+        f = synth.render(UsScene(T, 0.0, np.array([0.0, 0.0, -depth_m]),
+                                 lumen_radii_m(150.0, (1.3, 1.0, 0.9)), 2.5, 0), 0)
+        dx.append(percept(f.mask, f.coupling, f.coupled)['dx'])
+    return (dx[1] - dx[0]) / 6.0
+
+
+def test_demonstrated_sign_is_the_robots():
+    """The robot turns the probe about its face: +theta_y tilts the beam to +x and the lumen goes
+    to -dx, so its corrective sign is +1 (the DIMC refuses demonstrations of the other sign).
+    demo_paper's operator (and the default) has that sign, and its own pivot makes its rotations
+    physically corrective with about its gain_per_deg; demo_flipped is the opposite operator,
+    also physically consistent (a pivot below the lumen)."""
+    robot = _plant_per_deg(0.0)
+    assert robot == pytest.approx(-0.0037, abs=0.0004)
+    robot_sign = -int(np.sign(robot))
+    paper, flipped = load_scenario('demo_paper').operator, load_scenario('demo_flipped').operator
+    assert paper.sign == OperatorParams().sign == robot_sign
+    assert paper.pivot_height_m == OperatorParams().pivot_height_m >= 0.0
+    assert flipped.sign == -robot_sign
+    for op in (paper, flipped):
+        assert op.corrective_axis == 'theta_y'
+        g = _plant_per_deg(op.pivot_height_m)
+        assert -int(np.sign(g)) == op.sign
+        assert abs(g) == pytest.approx(op.gain_per_deg, rel=0.1)
 
 
 def test_corrective_probability_curve():

@@ -65,8 +65,13 @@ class OperatorParams:
 
     corrective_axis: str = 'theta_y'
     """Probe-frame rotation axis of a corrective move (theta_x, theta_y or theta_z)."""
-    sign: int = -1
-    """Demonstrated action sign: a corrective move has sign(theta_axis) = sign * sign(dx)."""
+    sign: int = +1
+    """Demonstrated action sign: a corrective move has sign(theta_axis) = sign * sign(dx). +1 on
+    theta_y is the robot's: about the face (the DIMC's TCP) a +theta_y tilts the beam towards +x
+    and the lumen moves to -dx (d dx / d theta_y = -depth (pi / 180) / image width per degree,
+    -0.0037 at 0.056 m), so a theta_y of sign +sign(dx) reduces |dx|. The paper's
+    demonstrations and self-probe agree in sign too (Sec. III-D; its +0.01913 per degree and
+    rho < 0 are in its own axis convention)."""
     dead_band: float = 0.03
     """|dx| at or below which no move is corrective by intent (moves are random: chance)."""
     p_corrective_max: float = 0.84
@@ -88,9 +93,18 @@ class OperatorParams:
     revert_gain: float = 0.25
     """Random rotations about the two non-corrective axes are centred on -revert_gain x the
     probe's orientation offset from upright (the operator keeps the probe near upright)."""
-    pivot_height_m: float = -0.20
+    pivot_height_m: float = 0.088
     """Rotations turn about a point on the probe axis this far above the face (negative: below,
-    in the tissue); the face stays on the surface. Sets how theta_y moves the image."""
+    in the tissue); the face stays on the surface. Sets how theta_y moves the image: the lumen's
+    image shift is -(depth + pivot_height_m) theta_y, the robot's sign for any pivot above
+    -depth. Default 0.088 m: where the fingers hold the handle, the point a hand rocks a probe
+    about while the face stays put on the gel; there the plant at the mean lumen depth
+    (0.056 m) is -0.144 m (pi / 180) / 0.264 m = -0.0096 per degree, the magnitude of
+    gain_per_deg, so the rotation itself makes the intended correction and the slide only
+    absorbs its motor noise. (The freehand gain is thus 2.6x the robot's, the same sign; the
+    paper's is 3x smaller. Here the slide completes each correction, so the freehand gain is
+    gain_per_deg whatever the pivot; matching the paper's ratio needs gain_per_deg near 0.0012,
+    corrective rotations ~8x larger (about 45 deg at |dx| = 0.10), so it is left.)"""
     random_slide_sd_m: float = 0.010
     """SD of the lateral slide of a non-corrective move, m."""
     slide_noise_m: float = 0.002
