@@ -5,6 +5,7 @@ phantom_sim:
     scene: force_bench            # force_bench | bladder_phantom
     seed: 0                       # F/T bias and noise of this session
     syringe_schedule: ''          # scenario YAML (path or a file in sim_phantom/sim_phantom/scenarios/)
+    start_pose: ''                # '' = home keyframe; pose1 .. pose8: blind starts, bladder_phantom only
     host: 127.0.0.1               # the emulator binds loopback unless told otherwise
     rpc_port: 20003
     state_port: 20004

@@ -4,7 +4,8 @@ phantom_sim:
   ros__parameters:
     scene: bladder_phantom
     seed: 0
-    syringe_schedule: ''
+    syringe_schedule: ''          # e.g. hydrodistension.yaml (sim_phantom/sim_phantom/scenarios/)
+    start_pose: ''                # '' = home, 5 mm above the lumen; pose1 .. pose8: blind starts
     host: 127.0.0.1
     rpc_port: 20003
     state_port: 20004

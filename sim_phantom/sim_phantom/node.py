@@ -26,6 +26,7 @@ from rus_common.images import mono8_image
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from rus_interfaces.msg import SimTruth, SyringeCommand
+from sim_phantom import blind_poses
 from sim_phantom.params import PhantomSimParams
 from sim_phantom.realtime import RealtimeRunner
 from sim_phantom.syringe import SyringeError, SyringeSchedule
@@ -61,8 +62,9 @@ class PhantomSimNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('phantom_sim', **kwargs)
         p = self.params = declare(self, PhantomSimParams)
-        self.world = World(WorldConfig(scene=p.scene, seed=p.seed,
-                                       syringe=resolve_schedule(p.syringe_schedule)))
+        self.world = World(WorldConfig(
+            scene=p.scene, seed=p.seed, syringe=resolve_schedule(p.syringe_schedule),
+            start_pose=blind_poses.get(p.start_pose) if p.start_pose else None))
         self.controller = Fr5Controller(self.world, state_period_ms=p.state_period_ms)
         self.emulator = Fr5Emulator(self.controller, self.world, host=p.host,
                                     rpc_port=p.rpc_port, state_port=p.state_port,
@@ -81,7 +83,8 @@ class PhantomSimNode(Node):
         if p.us_rate_hz > 0.0:
             self.create_timer(1.0 / p.us_rate_hz, self._publish_frame)
         self.get_logger().info(
-            f'scene {p.scene} (seed {p.seed}); FR5 emulator on {p.host}: XML-RPC '
+            f'scene {p.scene} (seed {p.seed}, start {p.start_pose or "home"}); FR5 emulator on '
+            f'{p.host}: XML-RPC '
             f'{self.emulator.rpc_port}, state {self.emulator.state_port}, text '
             f'{self.emulator.cmd_port}; state push {p.state_period_ms} ms')
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from sim_phantom.blind_poses import BlindPose, start_T_world
 from sim_phantom.syringe import NS_PER_S, Syringe, SyringeSchedule
 from sim_phantom.ultrasound.scene import UsScene
 
@@ -71,6 +72,11 @@ class WorldConfig:
     seed: int = 0
     ft_noise: FtNoise = field(default_factory=FtNoise)
     syringe: SyringeSchedule | None = None
+    start_pose: BlindPose | None = None
+    """Where the arm starts: None = the scene's home keyframe; a blind pose
+    (sim_phantom.blind_poses, bladder phantom only) = the joints the FR5's IK gives for it,
+    nearest home, set as the joint positions and servo targets before the first step (the
+    probe ``height_mm`` above the gel at rest, not touching it)."""
 
 
 BENCH = PhantomMechanics(joint='pad_z', surface_site='pad_top', maxwell_k_n_per_m=190.0,
@@ -142,11 +148,43 @@ class World:
             m.geom_size[self._lumen_geom] = lumen_radii_m(self.syringe.volume_ml(0),
                                                           self.mech.lumen_aspect)
         mujoco.mj_forward(m, self.data)
+        if self.config.start_pose is not None:
+            self._go_to_start(self.config.start_pose)
         self._ft = self._sample_ft()
         self._surface_rest_z = float(self.data.site_xpos[self._surface_site][2])
         ft_T_flange = np.eye(4)
         ft_T_flange[:3, 3] = self._site_in_flange(self._ft_site)
         self._ft_T_flange = ft_T_flange
+
+    def tool_T_flange(self) -> np.ndarray:
+        """The probe TCP in the flange frame (4x4, m), from the model's sites."""
+        d = self.data
+        Rf = d.site_xmat[self._flange_site].reshape(3, 3)
+        Rt = d.site_xmat[self._tcp_site].reshape(3, 3)
+        T = np.eye(4)
+        T[:3, :3] = Rf.T @ Rt
+        T[:3, 3] = self._site_in_flange(self._tcp_site)
+        return T
+
+    def _go_to_start(self, pose: BlindPose) -> None:
+        """Put the arm at a blind start pose (IK nearest the home keyframe), at rest."""
+        # pinocchio only when a start pose is asked for
+        from fr5_emulator.kinematics import Fr5Kinematics
+        if self._lumen_geom < 0:
+            raise WorldError(f'start pose {pose.name!r}: scene {self.config.scene!r} has no '
+                             f'lumen to start blind from')
+        m, d = self.model, self.data
+        target = start_T_world(pose, d.geom_xpos[self._lumen_geom],
+                               float(d.site_xpos[self._surface_site][2]))
+        home_deg = np.degrees(d.qpos[self._arm_qadr])
+        q = Fr5Kinematics(self.tool_T_flange()).ik(target, home_deg)
+        lo, hi = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]].T
+        if q is None or np.any(np.radians(q) < lo) or np.any(np.radians(q) > hi):
+            raise WorldError(f'start pose {pose.name!r}: not reachable within the joint limits')
+        d.qpos[self._arm_qadr] = np.radians(q)
+        d.qvel[self._arm_dadr] = 0.0
+        d.ctrl[:6] = np.radians(q)
+        mujoco.mj_forward(m, d)
 
     # --- ArmBackend protocol (fr5_emulator.arm) -------------------------------------
     def joint_positions_deg(self) -> np.ndarray:

@@ -333,6 +333,12 @@ class BModeSynthesizer:
         self._geom_key, self._geom = key, geom
         return geom
 
+    def truth(self, scene: UsScene) -> tuple[np.ndarray, float, bool]:
+        """(mask, coupling, coupled) of this scene as render() gives them, without the image (no
+        speckle: about a fifth of a render), for searches over poses."""
+        _, mask, coupling, coupled = self._geometry(scene)
+        return mask, coupling, coupled
+
     # -- per-frame part ---------------------------------------------------------------------------
 
     def speckle(self, frame_index: int) -> np.ndarray:
