@@ -63,10 +63,27 @@ def test_synthetic_frames_and_their_masks(in_process, spin):
     assert np.frombuffer(bytes(img.data), np.uint8).mean() < 60
 
 
+def test_a_blind_start_pose_is_where_the_emulator_reports_the_arm(in_process, spin):
+    from fr5_emulator.kinematics import Fr5Kinematics
+    from sim_phantom.blind_poses import get, start_T_world
+    node, probe, ex = in_process(lambda: make(scene='bladder_phantom', start_pose='pose3',
+                                              syringe_schedule='hydrodistension_short.yaml'))
+    rpc = xmlrpc.client.ServerProxy(f'http://127.0.0.1:{node.emulator.rpc_port}')
+    err, *q = rpc.GetActualJointPosDegree(1)
+    assert err == 0
+    scene = node.world.us_scene()
+    target = start_T_world(get('pose3'), scene.lumen_centre_m, scene.surface_z_m)
+    tcp = Fr5Kinematics(node.world.tool_T_flange()).fk_tcp(q)
+    np.testing.assert_allclose(tcp[:3, 3], target[:3, 3], atol=3e-4)
+    assert node.world.truth()['syringe_volume_ml'] == pytest.approx(60.0)
+
+
 @pytest.mark.parametrize(('overrides', 'name'), [
     ({'scene': 'moon'}, 'scene'),
     ({'syringe_schedule': 'no_such.yaml'}, 'syringe_schedule'),
     ({'state_period_ms': 0}, 'state_period_ms'),
+    ({'scene': 'bladder_phantom', 'start_pose': 'pose9'}, 'start_pose'),
+    ({'start_pose': 'pose1'}, 'start_pose'),          # the force bench has no lumen
 ])
 def test_bad_configuration_names_the_parameter(rclpy_context, overrides, name):
     with pytest.raises(ConfigError, match=f"parameter '{name}'"):

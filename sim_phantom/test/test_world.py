@@ -198,6 +198,26 @@ def test_shipped_schedules_load():
         assert s is not None and s.events, path.name
 
 
+@pytest.mark.parametrize(('name', 'episode_s', 'full_s'), [
+    ('hydrodistension.yaml', 120.0, (60.0, 80.0)),
+    ('hydrodistension_short.yaml', 60.0, (30.0, 38.0))])
+def test_hydrodistension_schedules_fill_to_140_ml_and_back_within_the_episode(name, episode_s,
+                                                                              full_s):
+    from sim_phantom.node import resolve_schedule
+    from sim_phantom.world import PHANTOM, lumen_radii_m
+    sched = resolve_schedule(name)
+    s = Syringe(sched)
+    ns = 1_000_000_000
+    assert s.volume_ml(0) == 60.0 == PHANTOM.reference_ml
+    for t in full_s:
+        assert s.volume_ml(int(t * ns)) == pytest.approx(140.0)
+    assert s.volume_ml(int(episode_s * ns)) == pytest.approx(60.0)
+    assert max(e.t_s + e.duration_s for e in sched.events) <= episode_s - 10.0
+    # the full lumen stays inside the 60 mm block, under the surface
+    r = lumen_radii_m(140.0, PHANTOM.lumen_aspect)
+    assert 0.032 + r[2] < 0.06 and 0.032 - r[2] > 0.003
+
+
 def test_world_scene_renders_the_lumen_once_in_contact():
     from sim_phantom.ultrasound import BModeSynthesizer
     w = World(WorldConfig(scene='bladder_phantom', ft_noise=QUIET))
