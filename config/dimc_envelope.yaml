@@ -20,9 +20,7 @@ dimc_envelope:
   move_timeout_s: 20.0         # (ours) a target not reached in this time is given up
   hold_gain_per_s: 0.4         # k in rate = -k dx / g
   rate_limit_deg_s: 3.0        # Hold rate limit
-  rate_limit_mm_s: 5.0         # (ours) the same for a translational centring axis
   max_correction_deg: 6.0      # cumulative Hold correction (frozen 6 deg for the blind test)
-  max_correction_mm: 10.0      # (ours)
   found_area: 0.015            # hysteresis on the area: found / lost
   lost_area: 0.005
   half_best_fraction: 0.5      # Hold area below half its best: back to the best pose, Find

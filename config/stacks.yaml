@@ -19,6 +19,10 @@ nodes:
   sonologger_driver_emulated: {package: sonologger_driver, executable: sonologger_driver}
   bag_recorder: {package: rus_bag, executable: bag_recorder}
   bag_player: {package: rus_bag, executable: bag_player}
+  dimc_controller: {package: dimc_controller, executable: dimc_controller}
+  # The 60 s self-probe takes DIMC's place on dimc/cmd_twist; writes config/self_probe.yaml.
+  dimc_self_probe: {package: dimc_controller, executable: dimc_self_probe, params: false}
+  monitor_console: {package: experiments, executable: monitor_console, params: false}
 
 stacks:
   # The force envelope: the supervisor and the admittance loop.
@@ -27,7 +31,7 @@ stacks:
   safety_demo: [safety_supervisor, force_admittance, safety_ramp_demo]
   # The simulated robot on the force bench: world + FR5 emulator, bridge, admittance, supervisor.
   sim_force: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance]
-  # Main job of the README: sim_force brought into contact, holding F* with a live trace.
+  # The force-bench demo (scripts/force_demo): sim_force brought into contact, holding F*.
   sim_force_demo: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance, force_console]
   # Perception on the simulated phantom's frames (no robot motion).
   sim_perception: [phantom_sim_bladder, us_perception]
@@ -37,3 +41,13 @@ stacks:
   # A Sonologger session without hardware: emulated board + simulated frames, perception, and the
   # recorder writing the session bag (config/bag_recorder.yaml: ./bags/<time>).
   sonologger_session_demo: [sonologger_driver_emulated, us_perception, bag_recorder]
+  # Contact-adaptive monitoring of the bladder phantom: the whole stack, DIMC over the
+  # admittance loop, the supervisor over both.
+  sim_monitoring: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,
+                   us_perception, dimc_controller]
+  # Main job of the README (scripts/demo): sim_monitoring with its live line and verdict.
+  sim_monitoring_demo: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,
+                        us_perception, dimc_controller, monitor_console]
+  # The robot self-probe on the bladder phantom, the lumen in view (home pose).
+  sim_self_probe: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,
+                   us_perception, dimc_self_probe]

@@ -27,6 +27,7 @@ setup(
         'console_scripts': [
             'force_experiments = experiments.force_bench:main',
             'force_console = experiments.console:main',
+            'monitor_console = experiments.monitor_console:main',
         ],
     },
 )

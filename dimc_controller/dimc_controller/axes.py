@@ -22,7 +22,10 @@ AXES = ('theta_x', 'theta_y', 'theta_z', 'x', 'y')
 """Every axis DIMC or the self-probe may move, in the self-probe's order."""
 ROTATION_AXES = ('theta_x', 'theta_y', 'theta_z')
 SEARCH_AXES = ('theta_x', 'theta_y', 'x', 'y')
-"""Axes Find may sweep and Hold may centre on: theta_z is never one (it spins the image)."""
+"""Axes Find may sweep: theta_z is never one (it spins the image about the beam)."""
+CENTRING_AXES = ('theta_x', 'theta_y')
+"""Axes Hold may centre on: a rotation. A gain per degree and one per mm are not comparable, the
+demonstrations (an IMU) can only name a rotation, and Hold's rate limit and cap are angular."""
 
 # Index of each axis in a Coords vector and in a probe-frame twist (vx, vy, vz, wx, wy, wz).
 _COORD = {a: i for i, a in enumerate(AXES)}

@@ -89,7 +89,7 @@ class Status(NamedTuple):
     best_pose: Pose | None
     coords: tuple[float, ...]
     total_rotation_deg: float
-    cumulative_correction: float
+    cumulative_correction: float       # deg
     task_view: bool
     reason: str
     hold_reason: str
@@ -296,10 +296,8 @@ class Dimc:
             return self._out(ZERO, f'invalid_frame:{f.gate_reason}', pose)
         if abs(f.dx) <= p.dead_band:
             return self._out(ZERO, 'in_dead_band', pose)
-        rotation = p.centring_axis in ROTATION_AXES
-        limit = p.rate_limit_deg_s if rotation else p.rate_limit_mm_s
-        cap = p.max_correction_deg if rotation else p.max_correction_mm
-        rate = _clip(-p.hold_gain_per_s * f.dx / p.dx_gain, limit)
+        cap = p.max_correction_deg           # the centring axis is a rotation (params.py)
+        rate = _clip(-p.hold_gain_per_s * f.dx / p.dx_gain, p.rate_limit_deg_s)
         correction = float(c[self._c]) - self._hold_origin
         dt = 1.0 / p.rate_hz
         if abs(correction + rate * dt) > cap and abs(correction + rate * dt) > abs(correction):

@@ -19,7 +19,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from dimc_controller.axes import ROTATION_AXES, SEARCH_AXES, AxisError, check_axis
+from dimc_controller.axes import (
+    CENTRING_AXES,
+    ROTATION_AXES,
+    SEARCH_AXES,
+    AxisError,
+    check_axis,
+)
 from rus_common.schema import ParameterValueError, param, validate
 
 HARD_MAX_RANGE_DEG = 30.0          # the authors' widest Find sweep
@@ -28,7 +34,6 @@ HARD_MAX_HOME_ROTATION_DEG = 30.0
 HARD_MAX_RATE_DEG_S = 5.0          # the supervisor's default angular cap
 HARD_MAX_RATE_MM_S = 10.0          # the supervisor's default linear cap
 HARD_MAX_CORRECTION_DEG = 10.0
-HARD_MAX_CORRECTION_MM = 20.0
 MIN_DX_GAIN = 0.002                # the self-probe's selection threshold, per deg or mm
 
 
@@ -46,7 +51,7 @@ def parse_axes(text: str) -> tuple[str, ...]:
 class DimcParams:
     # --- from the demonstrations -----------------------------------------------------------
     corrective_axis: str = param('theta_y', "Demonstrations' corrective axis",
-                                 choices=SEARCH_AXES, read_only=True)
+                                 choices=CENTRING_AXES, read_only=True)
     corrective_sign: int = param(-1, "Demonstrations' sign: a correction has the sign "
                                  'corrective_sign * sign(dx)', minimum=-1, maximum=1,
                                  read_only=True)
@@ -54,7 +59,7 @@ class DimcParams:
                              unit='image widths', minimum=0.0, maximum=0.2, read_only=True)
     # --- from the self-probe ---------------------------------------------------------------
     centring_axis: str = param('theta_y', 'Self-probe centring axis (largest |dx gain|)',
-                               choices=SEARCH_AXES, read_only=True)
+                               choices=CENTRING_AXES, read_only=True)
     dx_gain: float = param(0.01913, 'Self-probe dx gain on the centring axis, per deg or mm',
                            unit='1/deg or 1/mm', minimum=-1.0, maximum=1.0, read_only=True)
     search_axes: str = param('theta_x,theta_y,y', 'Axes Find sweeps, in order (self-probe)',
@@ -99,14 +104,9 @@ class DimcParams:
                                    minimum=0.0, maximum=2.0, read_only=True)
     rate_limit_deg_s: float = param(3.0, 'Hold rate limit of a rotation', unit='deg/s',
                                     minimum=0.0, maximum=HARD_MAX_RATE_DEG_S, read_only=True)
-    rate_limit_mm_s: float = param(5.0, 'Hold rate limit of a translation', unit='mm/s',
-                                   minimum=0.0, maximum=HARD_MAX_RATE_MM_S, read_only=True)
     max_correction_deg: float = param(6.0, 'Cap on the cumulative Hold rotation', unit='deg',
                                       minimum=0.0, maximum=HARD_MAX_CORRECTION_DEG,
                                       read_only=True)
-    max_correction_mm: float = param(10.0, 'Cap on the cumulative Hold translation',
-                                     unit='mm', minimum=0.0, maximum=HARD_MAX_CORRECTION_MM,
-                                     read_only=True)
     found_area: float = param(0.015, 'A pass found the view if its best area reaches this',
                               minimum=0.0, maximum=1.0, read_only=True)
     lost_area: float = param(0.005, 'In Hold, an area below this is no view', minimum=0.0,

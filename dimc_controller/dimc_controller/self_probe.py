@@ -15,8 +15,9 @@ no change), with their R^2 and the sign agreement (the fraction of counted slots
 has the fitted sign).
 
 Selection (theta_z excluded from both, it spins the image about the beam): the centring axis is the
-one with the largest |dx gain| among axes with sign agreement >= 0.7 and |gain| >= 0.002; the
-search axes are the others ranked by |area gain|, the best two, then the centring axis.
+rotation (theta_x or theta_y: see ``CENTRING_AXES``) with the largest |dx gain| among those with
+sign agreement >= 0.7 and |gain| >= 0.002; the search axes are the others (translations
+included) ranked by |area gain|, the best two, then the centring axis.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import numpy as np
 
 from dimc_controller.axes import (
     AXES,
+    CENTRING_AXES,
     ROTATION_AXES,
     SEARCH_AXES,
     Pose,
@@ -39,6 +41,7 @@ from dimc_controller.axes import (
 Twist = tuple[float, float, float, float, float, float]
 ZERO: Twist = (0.0,) * 6
 MIN_SIGN_AGREEMENT = 0.7
+
 MIN_DX_GAIN = 0.002
 SEARCH_AXIS_COUNT = 2
 
@@ -201,13 +204,13 @@ def fit_axes(samples: list[Sample], config: SelfProbeConfig) -> dict[str, AxisFi
 
 def select(fits: dict[str, AxisFit]) -> SelfProbeResult:
     """The centring axis and the search axes from the fits (theta_z excluded from both)."""
-    candidates = [f for a, f in fits.items() if a in SEARCH_AXES and math.isfinite(f.dx_gain)
+    candidates = [f for a, f in fits.items() if a in CENTRING_AXES and math.isfinite(f.dx_gain)
                   and f.dx_sign_agreement >= MIN_SIGN_AGREEMENT
                   and abs(f.dx_gain) >= MIN_DX_GAIN]
     if not candidates:
         raise SelfProbeError(
-            'no axis qualifies as the centring axis (sign agreement >= '
-            f'{MIN_SIGN_AGREEMENT}, |dx gain| >= {MIN_DX_GAIN}): '
+            f'no axis of {", ".join(CENTRING_AXES)} qualifies as the centring axis (sign '
+            f'agreement >= {MIN_SIGN_AGREEMENT}, |dx gain| >= {MIN_DX_GAIN}): '
             + ', '.join(f'{a} {f.dx_gain:+.4g} ({f.dx_sign_agreement:.2f})'
                         for a, f in fits.items()))
     centre = max(candidates, key=lambda f: abs(f.dx_gain))

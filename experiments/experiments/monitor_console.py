@@ -1,0 +1,140 @@
+"""monitor_console: the main job's live line and verdict (contact-adaptive monitoring).
+
+Prints one line every ``print_period_s``: DIMC's mode (and axis, pass), the mask area and dx,
+whether the task-relevant view is held, |F|, the supervisor's level, and in simulation the
+syringe volume. After ``duration_s`` it prints the summary (time to the first task-relevant view,
+fraction of time held, force mean/SD/peak in contact, supervisor events), writes it as JSON to
+``summary_path`` if set, and exits 0 only if the view was found and then held for
+``min_held_fraction`` of the remaining time (experiments/monitoring.py).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from rclpy.node import Node
+from rclpy.time import Time
+
+from experiments.monitoring import LEVEL_NAMES, Monitor, verdict
+from rus_common import qos
+from rus_common.node_main import main_for
+from rus_common.params import declare
+from rus_common.schema import param, validate
+from rus_interfaces.msg import DimcState, ForceState, ImageFeatures, SafetyState, SimTruth
+
+MODES = {DimcState.IDLE: 'IDLE', DimcState.FIND: 'FIND', DimcState.HOLD: 'HOLD',
+         DimcState.HOME: 'HOME', DimcState.RETURN: 'RETURN'}
+
+
+@dataclass(frozen=True)
+class MonitorParams:
+    print_period_s: float = param(1.0, 'Trace line period', unit='s', minimum=0.05,
+                                  maximum=10.0)
+    duration_s: float = param(120.0, 'Length of the run, from the first features', unit='s',
+                              minimum=5.0, maximum=3600.0)
+    startup_timeout_s: float = param(120.0, 'Give up if no features arrive by then', unit='s',
+                                     minimum=5.0, maximum=600.0)
+    min_held_fraction: float = param(0.8, 'Pass: held this fraction of the time after the '
+                                     'first task-relevant view', minimum=0.0, maximum=1.0)
+    summary_path: str = param('', 'Write the summary here as JSON ("" = do not)')
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+class MonitorConsole(Node):
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('monitor_console', **kwargs)
+        self.params = declare(self, MonitorParams)
+        self.monitor = Monitor()
+        self.dimc: DimcState | None = None
+        self.features: ImageFeatures | None = None
+        self.force: ForceState | None = None
+        self.safety: SafetyState | None = None
+        self.truth: SimTruth | None = None
+        self.held = False
+        self._t0 = self._now()
+        self.create_subscription(DimcState, 'dimc/state', self._on_dimc, qos.state_stream())
+        self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
+        self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
+        self.create_subscription(SafetyState, 'safety/state', self._on_safety,
+                                 qos.latched_state())
+        self.create_subscription(SimTruth, 'sim/truth', self._on_truth, qos.state_stream())
+        self.create_timer(self.params.print_period_s, self._print)
+
+    def _now(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _on_dimc(self, msg: DimcState) -> None:
+        self.dimc = msg
+
+    def _on_features(self, msg: ImageFeatures) -> None:
+        self.features = msg
+        self.held = self.monitor.on_features(Time.from_msg(msg.header.stamp).nanoseconds,
+                                             msg.area, msg.dx, msg.largest_component_fraction,
+                                             msg.valid)
+
+    def _on_force(self, msg: ForceState) -> None:
+        self.force = msg
+        self.monitor.on_force(self._now(), msg.force_norm_n)
+
+    def _on_safety(self, msg: SafetyState) -> None:
+        self.safety = msg
+        self.monitor.on_safety(self._now(), msg.level, msg.reason)
+
+    def _on_truth(self, msg: SimTruth) -> None:
+        self.truth = msg
+
+    def _print(self) -> None:
+        m, now = self.monitor, self._now()
+        t = (now - (m.start_ns if m.start_ns is not None else self._t0)) * 1e-9
+        parts = [f't={t:6.1f}s']
+        if self.dimc is not None:
+            d = self.dimc
+            mode = MODES.get(d.mode, str(d.mode))
+            extra = f' {d.axis} pass {d.find_pass}' if d.mode == DimcState.FIND else ''
+            parts.append(f'{mode:6s}{extra}')
+        else:
+            parts.append('no dimc/state')
+        if self.features is not None:
+            f = self.features
+            parts.append(f'area={f.area:.3f} dx={f.dx:+.3f}'
+                         f'{"" if f.valid else " (" + f.gate_reason + ")"}')
+        parts.append('VIEW HELD' if self.held else 'no view')
+        if self.force is not None:
+            parts.append(f'|F|={self.force.force_norm_n:4.2f}N')
+        if self.safety is not None:
+            s = self.safety
+            parts.append(f'safety={LEVEL_NAMES.get(s.level, s.level)}'
+                         f'{"(" + s.reason + ")" if s.reason else ""}')
+        if self.truth is not None:
+            parts.append(f'syringe={self.truth.syringe_volume_ml:5.1f}mL')
+        self.get_logger().info('  '.join(parts))
+        if m.start_ns is None:
+            if (now - self._t0) * 1e-9 > self.params.startup_timeout_s:
+                self.get_logger().error('no us/features: the stack did not come up')
+                raise SystemExit(1)
+            return
+        if t >= self.params.duration_s:
+            self._finish(now)
+
+    def _finish(self, now: int) -> None:
+        summary = self.monitor.summary(now)
+        ok, why = verdict(summary, self.params.min_held_fraction)
+        summary['passed'] = ok
+        summary['verdict'] = why
+        for k, v in summary.items():
+            self.get_logger().info(f'summary: {k} = {v}')
+        if self.params.summary_path:
+            path = Path(self.params.summary_path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(summary, indent=1), encoding='utf-8')
+        (self.get_logger().info if ok else self.get_logger().error)(
+            f'{"PASS" if ok else "FAIL"}: {why}')
+        raise SystemExit(0 if ok else 1)
+
+
+main = main_for('monitor_console', MonitorConsole)
