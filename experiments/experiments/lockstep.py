@@ -4,7 +4,8 @@ The same cores as the live graph, stepped on one simulated clock (int ns):
 
     World (1 kHz physics, F/T) ── Fr5Controller (the emulator's controller, no sockets)
       │ every state period (8 ms): the bridge's conversions — ft_sensor_data (tool frame, tared)
-      │   → gravity compensation (fr5_bridge.payload) → |F|; tcp_pose → Pose
+      │   → gravity compensation (fr5_bridge.payload, tared where the bridge tares) → |F|;
+      │   tcp_pose → Pose
       │   → force_admittance core → safety_supervisor core (on_wrench, on_force_cmd, step)
       │   → fr5_bridge servo shaping (twist_to_increment, limit_increment) → ServoCart mode 2
       │ every frame period (100 ms): B-mode synthesizer → us_perception pipeline (U-Net) →
@@ -33,6 +34,7 @@ from force_admittance.admittance import admittance_vz, force_norm
 from force_admittance.params import AdmittanceParams
 from fr5_bridge.convert import pose_to_si
 from fr5_bridge.params import BridgeParams
+from fr5_bridge.payload import GravityCompensator, tool_rotation
 from fr5_bridge.servo import limit_increment, twist_to_increment
 from fr5_bridge.session import activation_calls, servo_cart_params
 from fr5_emulator.controller import Fr5Controller
@@ -120,11 +122,11 @@ def pose_of(tcp_pose_mm_deg) -> Pose:
 
 
 class LockstepRig:
-    """One episode's world and stack. ``compensate(ft6, pose)`` turns the tared tool-frame F/T
-    into the published wrench (the bridge's payload compensation; identity when None)."""
+    """One episode's world and stack. The published wrench is the bridge's: the tared
+    tool-frame F/T without the payload's weight (``fr5_bridge.payload``, the bridge's
+    ``payload_*`` parameters; off when the mass is 0)."""
 
-    def __init__(self, params: RigParams, config: RigConfig = RigConfig(),
-                 compensate: Callable[[np.ndarray, Pose], np.ndarray] | None = None) -> None:
+    def __init__(self, params: RigParams, config: RigConfig = RigConfig()) -> None:
         self.params, self.config = params, config
         self.world = World(config.world)
         b = params.bridge
@@ -138,7 +140,8 @@ class LockstepRig:
                              sector_mask=conv.sector)
         self.perception = PerceptionPipeline(pc, seg)
         self.synth = BModeSynthesizer(seed=config.world.seed)
-        self.compensate = compensate
+        payload = params.bridge.payload
+        self.gravity = GravityCompensator(payload) if payload.active else None
         self.limits = b.servo_limits()
         self.t_ns = 0
         self.frames = 0
@@ -165,7 +168,10 @@ class LockstepRig:
         self._advance(int(0.2 * NS))
         for call in activation_calls(self.params.bridge.session_config(), tare=True)[-2:]:
             self._dispatch(call.method, call.params)
-        self.tare_pose = pose_of(self.controller.snapshot().tcp_pose)
+        tcp = self.controller.snapshot().tcp_pose
+        self.tare_pose = pose_of(tcp)
+        if self.gravity is not None:
+            self.gravity.set_tare(tool_rotation(tcp))
 
     def _advance(self, dt_ns: int) -> None:
         end = self.t_ns + dt_ns
@@ -214,11 +220,11 @@ class LockstepRig:
     def _state_period(self, t: int, commander: Commander | None) -> None:
         snap = self.controller.snapshot()
         pose = pose_of(snap.tcp_pose)
-        ft = np.asarray(snap.ft_data, dtype=float)
-        if self.compensate is not None:
-            ft = self.compensate(ft, pose)
+        ft = tuple(float(v) for v in snap.ft_data)
+        if self.gravity is not None:
+            ft = self.gravity.compensate(ft, tool_rotation(snap.tcp_pose))
         f = ft[:3]
-        norm = force_norm(tuple(f))
+        norm = force_norm(f)
         out = admittance_vz(norm, self.params.admittance)
         self.supervisor.on_force_cmd(out.vz_m_s, t)
         self.supervisor.on_wrench(tuple(f), t)
