@@ -3,7 +3,9 @@
 Subscribes ``us/features`` (ImageFeatures, stamped with the source frame's time),
 ``fr5/tcp_pose`` (PoseStamped, base frame) and ``force/state``; publishes ``dimc/cmd_twist``
 (TwistStamped, probe frame, ``linear.z`` always 0) and ``dimc/state`` at ``rate_hz`` (10 Hz),
-whatever the image rate, as the supervisor's deadline contract expects (``qos.command(0.2)``).
+whatever the image rate, as the supervisor's deadline contract expects (``qos.command(0.2)``):
+a tick follows a new frame at once unless the last one was less than 0.8 periods ago, and a
+timer ticks when frames are late or absent.
 Poses and frames are matched by their header stamps, so their hosts' clocks must agree (one
 host clock, as in the simulator and on a single-PC rig).
 """
@@ -44,7 +46,11 @@ class DimcNode(Node):
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
         self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
         self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
-        self.create_timer(1.0 / p.rate_hz, self._tick)
+        # A tick follows each new frame (the command is as fresh as the image), but never
+        # faster than rate_hz; the timer keeps rate_hz when frames are late or absent.
+        self._period_ns = int(1e9 / p.rate_hz)
+        self._last_tick_ns = 0
+        self.create_timer(1.0 / p.rate_hz, self._on_timer)
         self.get_logger().info(
             f'DIMC: centring {p.centring_axis} (dx gain {p.dx_gain:+.5g}, dead band '
             f'{p.dead_band:g}), Find sweeps {p.search_axes}; {p.rate_hz:g} Hz. Sources: '
@@ -65,6 +71,8 @@ class DimcNode(Node):
             return
         self.core.on_frame(Frame(_ns(msg.header.stamp), msg.area, msg.dx,
                                  msg.largest_component_fraction, msg.valid, msg.gate_reason))
+        if self._now() - self._last_tick_ns >= 0.8 * self._period_ns:
+            self._tick()
 
     def _on_pose(self, msg: PoseStamped) -> None:
         q, pos = msg.pose.orientation, msg.pose.position
@@ -82,8 +90,13 @@ class DimcNode(Node):
     def _on_force(self, msg: ForceState) -> None:
         self.core.on_force(msg.force_norm_n, _ns(msg.header.stamp))
 
+    def _on_timer(self) -> None:
+        if self._now() - self._last_tick_ns >= 0.8 * self._period_ns:
+            self._tick()
+
     def _tick(self) -> None:
         now = self.get_clock().now()
+        self._last_tick_ns = now.nanoseconds
         out = self.core.step(now.nanoseconds)
         stamp = now.to_msg()
         cmd = TwistStamped()

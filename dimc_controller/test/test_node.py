@@ -20,7 +20,9 @@ def _node(**overrides):
                                                  for k, v in overrides.items()])
 
 
-def test_twists_at_the_control_rate_with_no_beam_axis_and_a_state(in_process, spin):
+@pytest.mark.parametrize('frame_period_s', [0.3, 0.033], ids=['3Hz_frames', '30Hz_frames'])
+def test_twists_at_the_control_rate_with_no_beam_axis_and_a_state(frame_period_s, in_process,
+                                                                  spin):
     node, probe, ex = in_process(_node())
     cmds, states = [], []
     probe.create_subscription(TwistStamped, 'dimc/cmd_twist', cmds.append,
@@ -44,16 +46,16 @@ def test_twists_at_the_control_rate_with_no_beam_axis_and_a_state(in_process, sp
         f = ImageFeatures(area=0.001, dx=0.0, largest_component_fraction=0.0, valid=False,
                           gate_reason='no_target')
         f.header.stamp = now
-        feats.publish(f)                               # ~3 Hz features: slower than control
+        feats.publish(f)
         s = ForceState(force_norm_n=3.0)
         s.header.stamp = now
         force.publish(s)
 
     n0 = len(cmds)
     t0 = node.get_clock().now().nanoseconds
-    for _ in range(6):
+    for _ in range(int(1.8 / frame_period_s)):
         feed()
-        spin(ex, lambda: False, 0.3)
+        spin(ex, lambda: False, frame_period_s)
     dt = (node.get_clock().now().nanoseconds - t0) * 1e-9
     rate = (len(cmds) - n0) / dt
     assert 7.0 <= rate <= 13.0, rate
