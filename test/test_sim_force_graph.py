@@ -1,8 +1,9 @@
 """The simulated robot stack as real processes: phantom_sim (world + FR5 emulator over TCP),
 fr5_bridge, force_admittance and safety_supervisor over DDS.
 
-1. The README's main job: from 5 mm above the pad, the stack brings the probe into contact and
-   holds 3 N (force_console exits 0 once the 1 s mean stays in the dead band).
+1. The force-bench demo (scripts/force_demo): from 5 mm above the pad, the stack brings the
+   probe into contact and holds 3 N (force_console exits 0 once the 1 s mean stays in the
+   dead band).
 2. The shortened force-bench experiments (Table I, syringe loop on/off, safety run) write their
    tables, CSVs and figures, and their numbers say what the paper's say.
 """
@@ -24,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.timeout(300)
-def test_main_job_brings_probe_into_contact_and_holds_3n(start_stack):
+def test_force_demo_brings_probe_into_contact_and_holds_3n(start_stack):
     stack = start_stack('--stack', 'sim_force_demo', '--until', 'force_console',
                         '-p', 'force_console:hold_s:=5.0', '-p', 'force_console:timeout_s:=150.0',
                         *free_port_overrides())

@@ -1,0 +1,50 @@
+"""The main job as real processes, shortened: contact-adaptive monitoring from one blind pose.
+
+phantom_sim (MuJoCo world + FR5 emulator over TCP, the probe above the gel at a blind pose),
+fr5_bridge, us_perception (the U-Net), dimc_controller, force_admittance and safety_supervisor
+over DDS, with monitor_console judging the run: the force loop makes contact, Find acquires the
+lumen, Hold keeps it while the syringe fills and withdraws. The console exits 0 only if the
+task-relevant view was found and then held; its summary is read back and checked here too.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+from experiments.live import free_port_overrides
+
+pytestmark = pytest.mark.graph
+
+CI_POSE = 'pose5'
+CI_DURATION_S = 75.0
+
+
+@pytest.mark.timeout(300)
+def test_one_blind_pose_is_found_and_held_through_a_fill_and_withdrawal(start_stack, tmp_path):
+    summary_path = tmp_path / 'summary.json'
+    stack = start_stack(
+        '--stack', 'sim_monitoring_demo', '--until', 'monitor_console',
+        '-p', f'phantom_sim_bladder:start_pose:={CI_POSE}',
+        '-p', 'phantom_sim_bladder:syringe_schedule:=hydrodistension_short.yaml',
+        '-p', f'monitor_console:duration_s:={CI_DURATION_S}',
+        '-p', f'monitor_console:summary_path:={summary_path}',
+        *free_port_overrides('phantom_sim_bladder'))
+    try:
+        code = stack.proc.wait(timeout=240)
+    except subprocess.TimeoutExpired:
+        pytest.fail('the run did not finish:\n' + stack.log('monitor_console')[-3000:])
+    log = stack.log('monitor_console')
+    assert code == 0, log[-4000:] + stack.log('dimc_controller')[-2000:]
+    summary = json.loads(summary_path.read_text())
+    assert summary['passed'] and summary['time_to_first_view_s'] is not None
+    assert summary['held_fraction_after_first_view'] >= 0.8
+    # The force envelope held: no forced retreat, the peak under the supervisor's limit.
+    assert summary['force_peak_n'] < 5.0
+    assert 'RETREAT' not in summary['supervisor_events'], summary
+    # Find ran before Hold; the syringe changed the lumen during the run.
+    assert 'FIND' in log and 'HOLD' in log
+    volumes = [float(v.split('mL')[0]) for v in log.split('syringe=')[1:]]
+    assert max(volumes) > 120.0 and volumes[-1] < 70.0, volumes
