@@ -174,8 +174,11 @@ class World:
             raise WorldError(f'start pose {pose.name!r}: scene {self.config.scene!r} has no '
                              f'lumen to start blind from')
         m, d = self.model, self.data
+        # The surface where the syringe's starting volume will hold it (it rises there within
+        # the first second when that volume is not the model's reference).
+        lift = self.mech.lift_m_per_ml * (self.syringe.volume_ml(0) - self.mech.reference_ml)
         target = start_T_world(pose, d.geom_xpos[self._lumen_geom],
-                               float(d.site_xpos[self._surface_site][2]))
+                               float(d.site_xpos[self._surface_site][2]) + lift)
         home_deg = np.degrees(d.qpos[self._arm_qadr])
         q = Fr5Kinematics(self.tool_T_flange()).ik(target, home_deg)
         lo, hi = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]].T

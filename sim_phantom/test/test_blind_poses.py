@@ -136,6 +136,16 @@ def test_world_starts_at_the_pose_clear_of_the_gel_and_presses_into_a_blind_view
     assert coupled and mask.sum() == 0
 
 
+def test_the_start_height_holds_for_a_schedule_starting_off_the_reference_volume():
+    from sim_phantom.syringe import SyringeSchedule
+    w = World(WorldConfig(scene='bladder_phantom', ft_noise=QUIET, start_pose=bp.get('pose2'),
+                          syringe=SyringeSchedule(100.0, ())))
+    w.step(3.0)                                  # the gel rises 1.6 mm to its new rest
+    t = w.truth()
+    assert t['tcp_z_m'] - t['surface_z_m'] == pytest.approx(0.005, abs=3e-4)
+    assert t['contact_force_n'] == 0.0
+
+
 def test_start_pose_needs_the_bladder_phantom_and_a_reachable_pose():
     with pytest.raises(WorldError, match='pose1'):
         World(WorldConfig(scene='force_bench', start_pose=bp.get('pose1')))
