@@ -30,7 +30,7 @@ def render():
 
 @pytest.fixture(scope='session')
 def centred_spec() -> scenes.SceneSpec:
-    """A 60 mL lumen 40 mm deep, straight under the probe, pressed with 3 N."""
+    """A 60 mL lumen 40 mm deep, straight under the probe, pressed with 3 N (infinite tissue)."""
     return replace(scenes.draw_spec('val', 0), volume_ml=60.0, depth_m=0.04, force_n=3.0,
                    contact=True, lateral_m=0.0, elevation_m=0.0, inplane_deg=0.0,
-                   tilt_deg=0.0, yaw_deg=0.0, aspect=scenes.LUMEN_ASPECT)
+                   tilt_deg=0.0, yaw_deg=0.0, aspect=scenes.LUMEN_ASPECT, block_m=None)

@@ -13,7 +13,7 @@ import numpy as np
 from sim_phantom.ultrasound import training_scenes as scenes
 from us_perception.geometry import ScanConverter
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2                     # 2: scenes on the gel block (training_scenes.P_BLOCK)
 
 
 @dataclass(frozen=True)

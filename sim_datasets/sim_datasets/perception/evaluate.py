@@ -10,6 +10,10 @@ What it measures (the issue's acceptance numbers):
 - on frames that the pipeline passes and whose ground-truth mask passes the same plausibility
   gate: |dx - dx_true| and |area - area_true| / area_true, with dx and area computed from the
   ground-truth sector mask by the same feature code;
+- Dice on the scenes with the phantom's gel block and on those with infinite tissue apart, and the
+  false-lumen rate: the share of coupled frames without a lumen in view (ground-truth area below
+  the gate's minimum) that the pipeline passes as valid, on the block (where the dark region under
+  the table line and beyond the block's sides is not lumen) and without it;
 - the coupling gate: the share of no-contact frames (lifted, or resting below the minimum
   coupling force; their own scene set) it rejects, and the share of well-coupled held-out frames
   (ground-truth coupling >= 0.8) it rejects.
@@ -77,6 +81,8 @@ def evaluate(model_path: Path | None, *, backend: str = 'onnx', count: int = 800
     test = data.build('test', 0, count, conv, cache, progress=True)
     nc = data.build('no_contact', 0, no_contact, conv, cache, progress=True)
     dice_all, dice_by = [], {k: [] for k in scenes.TEST_BANDS}
+    dice_kind = {'block': [], 'open': []}
+    empty = {'block': [0, 0], 'open': [0, 0]}            # [frames, passed as valid]
     dx_err, area_err = [], []
     well, well_rejected = 0, 0
     seg_s = []
@@ -91,10 +97,15 @@ def evaluate(model_path: Path | None, *, backend: str = 'onnx', count: int = 800
             pred = pipe.segmenter.segment(test.images[i]) & conv.sector
             d = dice(pred, gt)
             dice_all.append(d)
+            dice_kind['block' if spec.block_m is not None else 'open'].append(d)
             for k in _held(spec):
                 dice_by[k].append(d)
             if res.features.valid:
                 seg_s.append(res.times.segment_s)
+        if test.coupled[i] and gtf.area < cfg.gate.min_area:
+            e = empty['block' if spec.block_m is not None else 'open']
+            e[0] += 1
+            e[1] += res.features.valid
         if res.features.valid and gtf.valid:
             dx_err.append(abs(res.features.dx - gtf.dx))
             area_err.append(abs(res.features.area - gtf.area) / gtf.area)
@@ -103,6 +114,9 @@ def evaluate(model_path: Path | None, *, backend: str = 'onnx', count: int = 800
         'backend': backend, 'model': _shown(model_path) if backend != 'classical' else '',
         'test_frames': count, 'dice': _stats(dice_all),
         'dice_held_out': {k: _stats(v) for k, v in dice_by.items()},
+        'dice_by_tissue': {k: _stats(v) for k, v in dice_kind.items()},
+        'false_lumen': {k: {'frames': n, 'passed': v, 'rate': v / n if n else None}
+                        for k, (n, v) in empty.items()},
         'dx_abs_error': _stats(dx_err), 'area_rel_error': _stats(area_err),
         'coupling': {'no_contact_frames': no_contact,
                      'no_contact_rejected': nc_rejected / no_contact,
@@ -133,6 +147,15 @@ def _table(r: dict) -> list[str]:
         if v['n']:
             rows.append(f"| Dice, {k} in a held-out band (n {v['n']}) | mean {v['mean']:.3f}, "
                         f"p5 {v['p5']:.3f} |")
+    names = {'block': "on the phantom's gel block", 'open': 'infinite tissue'}
+    for k, v in r.get('dice_by_tissue', {}).items():
+        if v['n']:
+            rows.append(f"| Dice, {names[k]} (n {v['n']}) | mean {v['mean']:.3f}, p5 "
+                        f"{v['p5']:.3f}, min {v['min']:.3f} |")
+    for k, v in r.get('false_lumen', {}).items():
+        if v['frames']:
+            rows.append(f"| false lumen: frames without a lumen in view passed as valid, "
+                        f"{names[k]} (n {v['frames']}) | {100 * v['rate']:.1f} % |")
     e = r['dx_abs_error']
     rows.append(f"| abs dx error, valid frames (n {e['n']}) | mean {e['mean']:.4f}, p95 "
                 f"{e['p95']:.4f}, max {e['max']:.4f} |")
@@ -181,7 +204,16 @@ def model_card(info: dict, r: dict, files: dict, argv: list[str]) -> str:
         'force, '
         'rotated in-plane up to 15 deg, tilted out of plane (SD 4 deg), turned about the beam up '
         'to 10 deg, the lumen up to 60 mm to the side; 8 % of scenes lifted off the surface, 8 % '
-        "with the lumen out of the plane. Labels: the synthesizer's exact masks.",
+        'with the lumen out of the plane. '
+        f"{100 * scenes.P_BLOCK:.0f} % of the scenes have the bladder phantom's gel block "
+        f"({' x '.join(f'{1e3 * v:g}' for v in scenes.BLOCK_SIZE_M)} mm, its top the surface: "
+        'tissue only inside it, a bright table line under it, nothing beyond its bottom or '
+        'sides): the probe anywhere over its top out to the edges (half of the scenes aimed at '
+        f'the lumen), tilted in-plane and out of plane up to {scenes.BLOCK_TILT_DEG:g} deg, '
+        "turned up to 20 deg about the beam, the block's long side along or across the image "
+        f'plane, the lumen {scenes.BLOCK_VOLUME_ML[0]:g}-{scenes.BLOCK_VOLUME_ML[1]:g} mL near '
+        "the block's centre, in view or not; the rest infinite tissue (as the force bench). "
+        "Labels: the synthesizer's exact masks.",
         f"- Train: {info['train_frames']} frames ({tr}). Validation: {info['val_frames']} frames "
         'drawn like train with other seeds (model selection).',
         f"- Test (held out): {r['test_frames']} frames; every test scene draws at least one of "

@@ -6,6 +6,16 @@ pressed on the surface with some force, rotated in-plane (about its y axis: the 
 laterally), tilted out of plane (about x: the cut through the lumen changes its area) and turned
 about the beam. Some scenes have no contact (probe lifted) or no lumen in the plane.
 
+A share of the scenes (P_BLOCK) has the bladder phantom's gel block (UsScene.tissue_box_m, as
+World.us_scene() fills it from the gel geom of models/bladder_phantom.xml): a 160 x 120 x 60 mm box
+whose top is the surface, tissue only inside it, a bright table line under its bottom and nothing
+beyond its bottom or sides. The probe sits anywhere over the block's top out to its edges, tilted
+in-plane and out of plane up to BLOCK_TILT_DEG, turned about the beam with the block's long side
+along or across the image plane; the lumen (40-160 mL, as the phantom's syringe fills it) lies
+inside the block near its centre, in the image plane or out of it. The rest keep the infinite
+tissue of the force bench (no box); those scenes are the same as before the block was added (the
+block's draws use their own generator).
+
 Splits hold out whole bands of the three quantities the issue names, so the test set has lumen
 volumes, depths and contact forces never seen in training:
 
@@ -15,7 +25,8 @@ volumes, depths and contact forces never seen in training:
     contact force, N    0.3-1.0, 1.6-4.0         1.0-1.6
 (each test scene draws at least one quantity from a held-out band; 'val' draws like 'train' with
 other seeds). Seeds: the scene and speckle seeds of split s, index i are (split id, i), so every
-frame is reproducible.
+frame is reproducible. Block scenes draw volume and depth from the same bands cut to the block
+(BLOCK_VOLUME_ML, BLOCK_DEPTH_M).
 """
 
 from __future__ import annotations
@@ -42,6 +53,12 @@ TEST_BANDS = {
 }
 P_NO_CONTACT = 0.08                     # probe lifted off the surface
 P_NO_LUMEN = 0.08                       # lumen far outside the image plane
+P_BLOCK = 0.6                           # scenes with the phantom's gel block
+BLOCK_SIZE_M = (0.16, 0.12, 0.06)       # models/bladder_phantom.xml, geom 'gel' (full extents)
+BLOCK_VOLUME_ML = (40.0, 160.0)
+BLOCK_DEPTH_M = (0.022, 0.045)          # lumen centre below the block's top
+BLOCK_TILT_DEG = 30.0
+BLOCK_LUMEN_OFFSET_M = (0.02, 0.015)    # lumen centre within +- this of the block's centre
 
 
 @dataclass(frozen=True)
@@ -61,6 +78,11 @@ class SceneSpec:
     yaw_deg: float            # rotation about the beam axis
     aspect: tuple[float, float, float]
     lift_m: float = 0.005     # TCP height above the surface when not in contact
+    block_m: tuple[float, float, float] | None = None
+    """The gel block's extents along world x, y, z (its top is the surface), None = infinite
+    tissue."""
+    block_offset_m: tuple[float, float] = (0.0, 0.0)
+    """The TCP's offset from the block's centre along world x, y."""
 
 
 def _band(rng: np.random.Generator, bands: tuple[tuple[float, float], ...]) -> float:
@@ -69,10 +91,19 @@ def _band(rng: np.random.Generator, bands: tuple[tuple[float, float], ...]) -> f
     return float(rng.uniform(*bands[k]))
 
 
+def _cut(bands: tuple[tuple[float, float], ...],
+         limits: tuple[float, float]) -> tuple[tuple[float, float], ...]:
+    """The parts of ``bands`` inside ``limits`` (empty pieces dropped)."""
+    out = tuple((max(a, limits[0]), min(b, limits[1])) for a, b in bands)
+    return tuple((a, b) for a, b in out if b > a)
+
+
 def draw_spec(split: str, index: int) -> SceneSpec:
     """The scene of ``split`` number ``index`` (deterministic)."""
     if split not in SPLITS:
         raise ValueError(f'unknown split {split!r} (known: {", ".join(SPLITS)})')
+    if np.random.default_rng((SPLITS[split], index, 13)).random() < P_BLOCK:
+        return _draw_block_spec(split, index)
     rng = np.random.default_rng((SPLITS[split], index, 7))
     quantities = {}
     if split == 'test':
@@ -96,6 +127,57 @@ def draw_spec(split: str, index: int) -> SceneSpec:
                      inplane_deg=float(rng.uniform(-15.0, 15.0)),
                      tilt_deg=float(rng.normal(0.0, 4.0)), yaw_deg=float(rng.uniform(-10, 10)),
                      aspect=aspect)
+
+
+def _draw_block_spec(split: str, index: int) -> SceneSpec:
+    """A scene on the gel block (its own generator, so the infinite-tissue scenes are unchanged)."""
+    rng = np.random.default_rng((SPLITS[split], index, 17))
+    limits = {'volume_ml': BLOCK_VOLUME_ML, 'depth_m': BLOCK_DEPTH_M, 'force_n': (0.0, 1e9)}
+    train = {k: _cut(v, limits[k]) for k, v in TRAIN_BANDS.items()}
+    test = {k: _cut(v, limits[k]) for k, v in TEST_BANDS.items()}
+    if split == 'test':
+        held = set(rng.choice(list(test), size=int(rng.integers(1, 4)), replace=False))
+    else:
+        held = set()
+    q = {name: _band(rng, test[name] if name in held else train[name]) for name in train}
+    contact = rng.random() >= P_NO_CONTACT
+    aspect = tuple(float(a * rng.uniform(0.85, 1.15)) for a in LUMEN_ASPECT)
+    r = lumen_radii_m(q['volume_ml'], aspect)
+    # The phantom's image plane (probe x) runs along the block's short side at home; the
+    # controller may turn it either way, so the block's long side lies along world x or y.
+    sx, sy, sz = BLOCK_SIZE_M
+    if rng.random() < 0.5:
+        sx, sy = sy, sx
+    # The lumen near the block's centre, the probe anywhere over the block's top (a controller's
+    # search reaches the edges), half of them aimed at the lumen's centre plane.
+    lumen_xy = np.array([rng.uniform(-1.0, 1.0) * BLOCK_LUMEN_OFFSET_M[0],
+                         rng.uniform(-1.0, 1.0) * BLOCK_LUMEN_OFFSET_M[1]])
+    if rng.random() < 0.5:
+        probe_xy = np.array([rng.uniform(-sx / 2, sx / 2), rng.uniform(-sy / 2, sy / 2)])
+    else:
+        probe_xy = lumen_xy + np.array([rng.normal(0.0, 0.02), rng.normal(0.0, 0.4 * r[1])])
+        probe_xy = np.clip(probe_xy, [-sx / 2, -sy / 2], [sx / 2, sy / 2])
+    big = rng.random() < 0.6
+    t = BLOCK_TILT_DEG if big else 10.0
+    return SceneSpec(split=split, index=index, volume_ml=q['volume_ml'], depth_m=q['depth_m'],
+                     force_n=q['force_n'] if contact else 0.0, contact=contact,
+                     lateral_m=float(lumen_xy[0] - probe_xy[0]),
+                     elevation_m=float(lumen_xy[1] - probe_xy[1]),
+                     inplane_deg=float(rng.uniform(-t, t)),
+                     tilt_deg=float(np.clip(rng.normal(0.0, t / 2), -t, t)),
+                     yaw_deg=float(rng.uniform(-20.0, 20.0)), aspect=aspect,
+                     block_m=(float(sx), float(sy), float(sz)),
+                     block_offset_m=(float(probe_xy[0]), float(probe_xy[1])))
+
+
+def block_box_m(spec: SceneSpec) -> np.ndarray | None:
+    """The spec's tissue box (UsScene.tissue_box_m: world corners, the TCP at the origin above
+    the block's top z = 0), or None without a block."""
+    if spec.block_m is None:
+        return None
+    sx, sy, sz = spec.block_m
+    cx, cy = -spec.block_offset_m[0], -spec.block_offset_m[1]
+    return np.array([[cx - sx / 2, cy - sy / 2, -sz], [cx + sx / 2, cy + sy / 2, 0.0]])
 
 
 def no_contact_spec(index: int) -> SceneSpec:
@@ -139,7 +221,7 @@ def scene_of(spec: SceneSpec):
     depth = max(spec.depth_m, r[2] + 0.004)
     centre = np.array([spec.lateral_m, spec.elevation_m, -depth])
     return UsScene(probe_T_world=T, surface_z_m=0.0, lumen_centre_m=centre, lumen_radii_m=r,
-                   contact_force_n=spec.force_n)
+                   contact_force_n=spec.force_n, tissue_box_m=block_box_m(spec))
 
 
 @dataclass(frozen=True)
