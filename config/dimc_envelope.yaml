@@ -11,7 +11,7 @@ dimc_envelope:
   max_range_mm: 60.0
   home_rotation_deg: 24.0      # rotation away from the start that drives Home
   find_rate_deg_s: 4.0         # (ours) sweep rates, under the supervisor's 5 deg/s and 10 mm/s
-  find_rate_mm_s: 5.0
+  find_rate_mm_s: 4.0
   home_rate_deg_s: 5.0         # Home / Return at the supervisor's angular cap
   home_rate_mm_s: 8.0          # (ours)
   approach_gain_per_s: 2.0     # (ours) proportional approach to a sweep target
@@ -21,12 +21,16 @@ dimc_envelope:
   hold_gain_per_s: 0.4         # k in rate = -k dx / g
   rate_limit_deg_s: 3.0        # Hold rate limit
   max_correction_deg: 6.0      # cumulative Hold correction (frozen 6 deg for the blind test)
-  found_area: 0.015            # hysteresis on the area: found / lost
-  lost_area: 0.005
+  found_area: 0.04             # (ours) hysteresis on the area: found / lost (authors 0.015 /
+  lost_area: 0.015             #   0.005). Here the lumen's largest section at 60 mL is 0.049 of
+                               #   the sector, so Hold starts on a task-quality view (>= 0.04)
   half_best_fraction: 0.5      # Hold area below half its best: back to the best pose, Find
   area_filter_frames: 3        # (ours) median of 3 frames for best and half-best
   lost_timeout_s: 1.0          # (ours) no view for this long in Hold: back to best, Find
   feature_timeout_s: 0.6       # the authors' zero-order hold's maximum age
   pose_timeout_s: 0.2          # (ours)
   contact_force_n: 1.0         # (ours) acquisition starts once pressed with this
+  pause_force_n: 4.0           # (ours) no motion from this force until it is back under
+  resume_force_n: 3.5          #   resume_force_n: a slide on a tilted probe presses faster
+                               #   than the admittance loop follows (B_z / k = 7 s on the gel)
   probe_frame: probe

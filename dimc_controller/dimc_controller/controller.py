@@ -11,7 +11,8 @@ Modes:
   then becomes the acquisition's *start*; every coordinate is relative to it (axes.py).
 - **Find**: the search axes, one at a time: from the pass's base to ``-r``, to ``+r``, tracking
   the (filtered) mask area against the pose where each frame was taken; then to that axis's best
-  position, or back to the base if the axis saw nothing, which is the next axis's base. ``r``
+  position, or back to the base if the axis saw nothing (no area above ``lost_area``), which is
+  the next axis's base. ``r``
   starts at ``find_range`` (other axes than the centring one at ``off_axis_range_scale`` of it);
   after a pass without a view (best area below ``found_area``) it widens by ``widen_factor`` up
   to ``max_range``. A frame that shows the task-relevant view ends the sweep at once (Hold).
@@ -23,9 +24,10 @@ Modes:
   (area below ``lost_area`` or an invalid frame) for ``lost_timeout_s``: **Return** to the best
   pose, then Find.
 
-Stale features or pose, or an uncoupled frame: zero twist, the mode kept, the reason in
+Stale features or pose, an uncoupled frame, or a contact force at ``pause_force_n`` (until it is
+back under ``resume_force_n``): zero twist, the mode kept, the reason in
 ``Status.hold_reason``. Where the paper and its authors' code are silent (rates, tolerances,
-filters, Return), docs/architecture.md §13 says what was chosen.
+filters, Return, the force pause), docs/architecture.md §13 says what was chosen.
 """
 
 from __future__ import annotations
@@ -138,6 +140,7 @@ class Dimc:
         self._hold_best = _Best()
         self._hold_origin = 0.0
         self._lost_since_ns: int | None = None
+        self._paused_since_ns: int | None = None
         self.transitions: list[tuple[int, Mode, str]] = []
 
     # ------------------------------------------------------------------------------ inputs
@@ -173,6 +176,8 @@ class Dimc:
             self._begin_find(t_ns, pose, 1, 'contact')
         for fr in frames:
             self._observe(fr, t_ns)
+        if self._force_paused(t_ns):
+            return self._out(ZERO, 'force_high', pose)
         if self.mode is Mode.HOLD:
             return self._hold(t_ns, pose)
         c = coords(pose, self._start)
@@ -215,7 +220,7 @@ class Dimc:
             elif self._phase == 'plus':
                 self._phase = 'settle'
                 if self._axis_best.coords is not None \
-                        and self._axis_best.area >= self.p.found_area:
+                        and self._axis_best.area >= self.p.lost_area:   # something was seen
                     self._target = self._axis_best.coords.copy()
                     self._target[2] = 0.0
                 else:
@@ -348,6 +353,18 @@ class Dimc:
                   np.all(err[3:] <= self.p.arrive_tol_mm))
         # A target that cannot be reached (a blocked motion) is given up, not chased forever.
         return ok or t_ns - self._target_t_ns > self.p.move_timeout_s * 1e9
+
+    def _force_paused(self, t_ns: int) -> bool:
+        """DIMC yields to the force loop: no motion from ``pause_force_n`` until the force is
+        back under ``resume_force_n`` (a slide or tilt on a tilted probe presses into the
+        tissue faster than the admittance loop can follow). Move timers stop meanwhile."""
+        f = self._force_n
+        if self._paused_since_ns is None and f >= self.p.pause_force_n:
+            self._paused_since_ns = t_ns
+        elif self._paused_since_ns is not None and f < self.p.resume_force_n:
+            self._target_t_ns += t_ns - self._paused_since_ns
+            self._paused_since_ns = None
+        return self._paused_since_ns is not None
 
     def _set_mode(self, mode: Mode, reason: str, t_ns: int) -> None:
         self.mode, self.reason = mode, reason

@@ -34,6 +34,7 @@ HARD_MAX_HOME_ROTATION_DEG = 30.0
 HARD_MAX_RATE_DEG_S = 5.0          # the supervisor's default angular cap
 HARD_MAX_RATE_MM_S = 10.0          # the supervisor's default linear cap
 HARD_MAX_CORRECTION_DEG = 10.0
+HARD_MAX_PAUSE_FORCE_N = 4.5      # the supervisor's warning: DIMC stops before it
 MIN_DX_GAIN = 0.002                # the self-probe's selection threshold, per deg or mm
 
 
@@ -123,6 +124,11 @@ class DimcParams:
                                   minimum=0.01, maximum=2.0, read_only=True)
     contact_force_n: float = param(1.0, 'Acquisition starts once |F| reaches this', unit='N',
                                    minimum=0.0, maximum=4.0, read_only=True)
+    pause_force_n: float = param(4.0, 'No motion from this contact force (the force loop '
+                                 'catches up)', unit='N', minimum=0.5,
+                                 maximum=HARD_MAX_PAUSE_FORCE_N, read_only=True)
+    resume_force_n: float = param(3.5, 'Motion resumes below this force', unit='N',
+                                  minimum=0.5, maximum=HARD_MAX_PAUSE_FORCE_N, read_only=True)
     probe_frame: str = param('probe', 'Frame of dimc/cmd_twist', read_only=True)
     # --- provenance (written by dimc_assemble) -----------------------------------------------
     demonstration_source: str = param('', 'File and sha256 the demonstration values came from',
@@ -158,6 +164,9 @@ class DimcParams:
                 'dx_gain', f'sign disagreement: the self-probe gain {self.dx_gain:+g} makes '
                 f'Hold correct with sign {robot_sign:+d} * sign(dx), the demonstrations with '
                 f'{self.corrective_sign:+d} * sign(dx)')
+        if self.resume_force_n >= self.pause_force_n:
+            raise ParameterValueError('resume_force_n', f'must be below pause_force_n '
+                                      f'({self.pause_force_n}) for hysteresis')
         if self.lost_area >= self.found_area:
             raise ParameterValueError('lost_area', f'must be below found_area '
                                       f'({self.found_area}) for hysteresis')

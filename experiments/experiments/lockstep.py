@@ -92,6 +92,15 @@ class RigConfig:
     control_period_s: float = 0.1
     features_latency_s: float = 0.03     # about the perception node's frame -> features time
     control_phase_s: float = 0.05        # control ticks fall between frames, as in the graph
+    perception: str = 'pipeline'
+    """'pipeline': the us_perception pipeline on the synthesized frame (the live graph's);
+    'exact': the features of the synthesizer's exact mask (ground truth, to study the controller
+    apart from segmentation errors; never for a reported result)."""
+
+    def __post_init__(self) -> None:
+        if self.perception not in ('pipeline', 'exact'):
+            raise ValueError(f"RigConfig.perception: 'pipeline' or 'exact', got "
+                             f'{self.perception!r}')
 
 
 @dataclass
@@ -258,6 +267,9 @@ class LockstepRig:
         self.frames += 1
         result = self.perception.process(np.ascontiguousarray(frame.polar.T))
         f = result.features
+        if self.config.perception == 'exact' and f.gate_reason != 'no_coupling':
+            exact = self.perception.converter.convert_mask(np.ascontiguousarray(frame.mask.T))
+            f = self.perception.extractor.extract(exact, f.coupling_quality, True)
         tr = self.trace
         tr.frame_t_ns.append(t)
         tr.area.append(f.area)
