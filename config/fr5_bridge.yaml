@@ -32,8 +32,9 @@ fr5_bridge:
     # Gravity compensation of ft/wrench (0 kg = off): what the F/T sensor carries and its centre
     # of mass relative to the probe TCP, in the probe frame. These are the simulator probe's,
     # identified by `fr5_payload_identify --lift-mm 80 --yes --write config/fr5_bridge.yaml`
-    # against phantom_sim (seed 0; residuals 0.003 N, 0.0003 N m rms over 7 poses). The model
-    # has 0.300 kg below the F/T site, 87.5 mm above the face. Re-identify on the real arm.
+    # against the force_bench world (seed 0, as phantom_sim serves it; residuals 0.003 N,
+    # 0.0003 N m rms over 7 poses). The model has 0.300 kg below the F/T site, 87.5 mm above
+    # the face. Re-identify on the real arm (probe, mount and cable).
     payload_mass_kg: 0.3002
     payload_cog_x_mm: 0.0
     payload_cog_y_mm: 0.0
