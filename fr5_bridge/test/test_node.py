@@ -22,7 +22,8 @@ def test_shipped_config_file_loads(rclpy_context) -> None:
     assert node.params.backend == 'sim' and node.host == '127.0.0.1'
     assert node.params.cmd_period_s == 0.008
     assert node.session.gravity is not None                   # the sim probe's payload
-    assert node.params.payload.cog_mm[2] == node.params.payload_cog_z_mm < 0.0
+    assert node.params.payload.cog_mm[2] == pytest.approx(node.params.payload_cog_z_mm)
+    assert node.params.payload_cog_z_mm < 0.0
     node.destroy_node()
 
 
