@@ -5,7 +5,7 @@ Subscribes ``us/features`` (ImageFeatures, stamped with the source frame's time)
 (TwistStamped, probe frame, ``linear.z`` always 0) and ``dimc/state`` at ``rate_hz`` (10 Hz),
 whatever the image rate, as the supervisor's deadline contract expects (``qos.command(0.2)``):
 a tick follows a new frame at once unless the last one was less than 0.8 periods ago, and a
-timer ticks when frames are late or absent.
+fallback timer ticks after 1.2 periods without one (frames late or absent).
 Poses and frames are matched by their header stamps, so their hosts' clocks must agree (one
 host clock, as in the simulator and on a single-PC rig).
 """
@@ -46,11 +46,13 @@ class DimcNode(Node):
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
         self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
         self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
-        # A tick follows each new frame (the command is as fresh as the image), but never
-        # faster than rate_hz; the timer keeps rate_hz when frames are late or absent.
+        # A tick follows each new frame (the command is as fresh as the image), but not within
+        # 0.8 periods of the last; a fallback timer ticks when no tick came for 1.2 periods
+        # (frames late or absent). It checks at twice the rate, so the longest gap is 1.7
+        # periods (170 ms at 10 Hz), inside the 0.2 s deadline the publisher offers.
         self._period_ns = int(1e9 / p.rate_hz)
         self._last_tick_ns = 0
-        self.create_timer(1.0 / p.rate_hz, self._on_timer)
+        self.create_timer(0.5 / p.rate_hz, self._on_timer)
         self.get_logger().info(
             f'DIMC: centring {p.centring_axis} (dx gain {p.dx_gain:+.5g}, dead band '
             f'{p.dead_band:g}), Find sweeps {p.search_axes}; {p.rate_hz:g} Hz. Sources: '
@@ -91,7 +93,7 @@ class DimcNode(Node):
         self.core.on_force(msg.force_norm_n, _ns(msg.header.stamp))
 
     def _on_timer(self) -> None:
-        if self._now() - self._last_tick_ns >= 0.8 * self._period_ns:
+        if self._now() - self._last_tick_ns >= 1.2 * self._period_ns:
             self._tick()
 
     def _tick(self) -> None:
