@@ -44,9 +44,20 @@ def corpus_dir(scenario: str, seed: int | None) -> Path:
     return ROOT / 'build' / (name if seed is None else f'{name}_seed{seed}')
 
 
+def _changed(old: dict, new: dict, where: str = '') -> list[str]:
+    """Dotted keys whose values differ between two scenario documents."""
+    out = []
+    for k, v in new.items():
+        if isinstance(v, dict) and isinstance(old.get(k), dict):
+            out += _changed(old[k], v, f'{where}{k}.')
+        elif old.get(k) != v:
+            out.append(f'{where}{k}')
+    return out
+
+
 def ensure_corpus(scenario: str, sessions: int, workers: int, generate: bool,
                   seed: int | None) -> Path:
-    from sim_datasets.demos import generate_corpus, load_scenario
+    from sim_datasets.demos import DemoConfig, generate_corpus, load_scenario
 
     cfg = load_scenario(scenario, sessions=sessions, seed=seed)
     out = corpus_dir(scenario, None if seed is None or seed == load_scenario(scenario).seed
@@ -57,6 +68,10 @@ def ensure_corpus(scenario: str, sessions: int, workers: int, generate: bool,
         if got != (sessions, cfg.seed):
             raise SystemExit(f'{out}: has {got[0]} sessions of seed {got[1]}, not {sessions} of '
                              f'seed {cfg.seed}; remove it or change --sessions/--seed')
+        diff = _changed(DemoConfig.from_dict(doc['scenario']).to_dict(), cfg.to_dict())
+        if diff:
+            raise SystemExit(f'{out}: generated from another {scenario} (differs in '
+                             f'{", ".join(diff)}); remove it and pass --generate')
         return out
     if not generate:
         raise SystemExit(f'{out}: no corpus; pass --generate (or run demo_generator '

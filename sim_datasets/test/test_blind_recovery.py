@@ -1,6 +1,6 @@
 """Blind recovery on corpora from the real demonstration generator (sim_datasets.demos), for three
-ground truths: the paper's (theta_y, sign -1, dead band 0.03, 200 ms), a flipped operator
-(theta_y, +1, 0.05, 120 ms) and a yaw operator (theta_z, -1, 0.02, 250 ms).
+ground truths: the paper's (theta_y, sign +1, dead band 0.03, 200 ms), a flipped operator
+(theta_y, -1, 0.05, 120 ms) and a yaw operator (theta_z, -1, 0.02, 250 ms).
 
 The analysis reads only the bags and mount.yaml; the truth (truth/*.json, the scenario) is read
 here, for scoring. rho is compared with the generator's per-chunk, gate-valid truth rho
