@@ -4,8 +4,8 @@ Subscribes ``us/features`` (ImageFeatures, stamped with the source frame's time)
 ``fr5/tcp_pose`` (PoseStamped, base frame) and ``force/state``; publishes ``dimc/cmd_twist``
 (TwistStamped, probe frame, ``linear.z`` always 0) and ``dimc/state`` at ``rate_hz`` (10 Hz),
 whatever the image rate, as the supervisor's deadline contract expects (``qos.command(0.2)``):
-a tick follows a new frame at once unless the last one was less than 0.8 periods ago, and a
-fallback timer ticks after 1.2 periods without one (frames late or absent).
+a tick follows a new frame at once unless the last one was less than 0.8 periods ago, and while
+frames are late or absent a timer ticks every 1.1 periods.
 Poses and frames are matched by their header stamps, so their hosts' clocks must agree (one
 host clock, as in the simulator and on a single-PC rig).
 """
@@ -27,6 +27,8 @@ from rus_common.node_main import main_for
 from rus_common.params import declare
 from rus_interfaces.msg import DimcState, ForceState, ImageFeatures
 
+FALLBACK_PERIODS = 1.1
+
 
 def _ns(stamp) -> int:
     return Time.from_msg(stamp).nanoseconds
@@ -47,12 +49,13 @@ class DimcNode(Node):
         self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
         self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
         # A tick follows each new frame (the command is as fresh as the image), but not within
-        # 0.8 periods of the last; a fallback timer ticks when no tick came for 1.2 periods
-        # (frames late or absent). It checks at twice the rate, so the longest gap is 1.7
-        # periods (170 ms at 10 Hz), inside the 0.2 s deadline the publisher offers.
+        # 0.8 periods of the last. A timer restarted by every tick fires 1.1 periods after the
+        # last one, so it ticks only while frames are late or absent (at 0.9 x rate_hz; its
+        # 110 ms stay inside the 0.2 s deadline the publisher offers) and never takes the tick
+        # of a frame that arrives a little late.
         self._period_ns = int(1e9 / p.rate_hz)
         self._last_tick_ns = 0
-        self.create_timer(0.5 / p.rate_hz, self._on_timer)
+        self._timer = self.create_timer(FALLBACK_PERIODS / p.rate_hz, self._tick)
         self.get_logger().info(
             f'DIMC: centring {p.centring_axis} (dx gain {p.dx_gain:+.5g}, dead band '
             f'{p.dead_band:g}), Find sweeps {p.search_axes}; {p.rate_hz:g} Hz. Sources: '
@@ -92,13 +95,10 @@ class DimcNode(Node):
     def _on_force(self, msg: ForceState) -> None:
         self.core.on_force(msg.force_norm_n, _ns(msg.header.stamp))
 
-    def _on_timer(self) -> None:
-        if self._now() - self._last_tick_ns >= 1.2 * self._period_ns:
-            self._tick()
-
     def _tick(self) -> None:
         now = self.get_clock().now()
         self._last_tick_ns = now.nanoseconds
+        self._timer.reset()
         out = self.core.step(now.nanoseconds)
         stamp = now.to_msg()
         cmd = TwistStamped()

@@ -58,7 +58,7 @@ def test_twists_at_the_control_rate_with_no_beam_axis_and_a_state(frame_period_s
         spin(ex, lambda: False, frame_period_s)
     dt = (node.get_clock().now().nanoseconds - t0) * 1e-9
     rate = (len(cmds) - n0) / dt
-    assert 7.0 <= rate <= 13.0, rate
+    assert 7.0 <= rate <= 12.0, rate      # 9.1 Hz without frames, 10 Hz following them
     assert all(c.twist.linear.z == 0.0 for c in cmds)
     assert all(c.header.frame_id == 'probe' for c in cmds)
     s = states[-1]
