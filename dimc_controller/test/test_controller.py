@@ -249,3 +249,25 @@ def test_invariants_on_arbitrary_feature_streams(stream, seed):
                 assert abs(out.status.cumulative_correction) <= \
                     P.max_correction_deg + P.rate_limit_deg_s / P.rate_hz + 0.1
         t += 8_000_000
+
+
+def test_a_tilted_probe_sweeping_y_commands_no_beam_axis_motion():
+    # The theta_x sweep ends tilted (the target is seen best at 5 deg), then y sweeps: the
+    # reference-frame y rotated into the tilted probe frame has a z part, which must be dropped.
+    plant = Plant(target=np.array([5.0, 0.0, 0.0, 0.0, 35.0]), peak_area=2.0)
+    d = Dimc(P)
+    outs = run(d, plant, 60.0)
+    swept_y_tilted = [o for _, o in outs if o.status.axis == 'y'
+                      and abs(o.status.coords[0]) > 2.0 and o.twist[1] != 0.0]
+    assert swept_y_tilted
+    assert all(o.twist[2] == 0.0 for _, o in outs)
+
+
+def test_hold_does_not_move_inside_the_dead_band():
+    # dx = 0.01913 * -1 deg = -0.019, inside the 0.0356 dead band: Hold stays put.
+    plant = Plant(target=np.array([0.0, 1.0, 0.0, 0.0, 0.0]), x_gain=0.0)
+    d = Dimc(P)
+    outs = run(d, plant, 10.0)
+    holds = [o for _, o in outs if o.status.mode is Mode.HOLD]
+    assert holds and all(o.twist == (0.0,) * 6 for o in holds)
+    assert holds[-1].status.hold_reason == 'in_dead_band'
