@@ -33,4 +33,6 @@ def test_lateral_offset_and_area_against_ground_truth(report):
 def test_coupling_gate_rates(report):
     c = report['coupling']
     assert c['no_contact_rejected'] >= 0.99
-    assert c['well_coupled_frames'] >= 150 and c['well_coupled_rejected'] <= 0.02
+    # 60 % of the scenes are on the gel block, where a probe near its edge or tilted couples
+    # only part of its face: about 40 % of the test frames are well coupled (0.8+).
+    assert c['well_coupled_frames'] >= 100 and c['well_coupled_rejected'] <= 0.02
