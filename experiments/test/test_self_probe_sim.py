@@ -3,8 +3,9 @@
 The self-probe sees only what the live graph sees (U-Net features, the measured pose) and moves
 the probe through the supervisor and the bridge's servo shaping. The true gain is measured
 independently: finite differences of the synthesizer's exact mask, scan-converted and measured
-with the perception feature extractor, at the pose where the self-probe started, rotated or
-translated by +-1 deg / 1 mm about and along the probe's own axes.
+with the perception feature extractor, at the pose where the self-probe started and at that pose
+rotated or translated about and along the probe's own axes by the displacement of the self-probe's
+two + slots (9 deg, 15 mm): the secant its slots measure, from geometry alone.
 """
 
 from __future__ import annotations
@@ -49,8 +50,10 @@ class Prelude:
         return (0.0,) * 6
 
 
-def true_gains(rig: LockstepRig, delta: float = 1.0) -> dict[str, float]:
-    """d dx / d axis [per deg or mm] of the exact mask at the rig's current pose."""
+def true_gains(rig: LockstepRig, steps: dict[str, float]) -> dict[str, float]:
+    """d dx / d axis [per deg or mm] of the exact mask from the rig's current pose, over the
+    displacement the self-probe's two + slots cover (0 -> 2 steps): the secant the robot's
+    slots measure, but from geometry alone (no motion, no segmentation)."""
     conv = ScanConverter(rig.params.perception.pipeline_config().geometry)
     gate = rig.params.perception.pipeline_config().gate
     extractor = FeatureExtractor(conv.sector, conv.geometry.edge_band(gate.edge_band_px), gate)
@@ -71,7 +74,7 @@ def true_gains(rig: LockstepRig, delta: float = 1.0) -> dict[str, float]:
         sector = conv.convert_mask(np.ascontiguousarray(mask.T))
         return extractor.extract(sector, 1.0, True).dx
 
-    return {a: (dx_at(a, delta) - dx_at(a, -delta)) / (2.0 * delta) for a in AXES}
+    return {a: (dx_at(a, 2.0 * steps[a]) - dx_at(a, 0.0)) / (2.0 * steps[a]) for a in AXES}
 
 
 @pytest.mark.parametrize('prelude', [[], [('theta_x', 3.0), ('x', 6.0)]],
@@ -81,12 +84,16 @@ def test_self_probe_recovers_the_true_gain_and_signs(prelude, tmp_path, monkeypa
     rig = LockstepRig(RigParams.from_config(CONFIG))
     rig.run(4.0, Prelude(prelude, rig.t_ns))    # moves in the air, before contact
     rig.run(16.0, Prelude([], 0))               # the force loop makes and settles contact
-    truth = true_gains(rig)
     probe = SelfProbe()
+    c = probe.config
+    truth = true_gains(rig, {a: c.move_s * (c.rate_deg_s if a in ROTATION_AXES else c.rate_mm_s)
+                             for a in AXES})
     rig.run(probe.config.duration_s + probe.config.rest_s + 1.0, SelfProbeCommander(probe))
     assert probe.done
     result = probe.result()
     centre = result.centring_axis
+    print(f'self-probe {prelude}: {centre} {result.dx_gain:+.5f} vs true {truth[centre]:+.5f}; '
+          + ', '.join(f'{a} {f.dx_gain:+.5f}/{truth[a]:+.5f}' for a, f in result.fits.items()))
     assert centre == 'theta_y'
     assert result.dx_gain == pytest.approx(truth[centre], rel=0.10), (result.dx_gain, truth)
     for axis, g in truth.items():
