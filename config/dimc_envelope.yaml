@@ -10,8 +10,8 @@ dimc_envelope:
   max_range_deg: 30.0
   max_range_mm: 60.0
   home_rotation_deg: 24.0      # rotation away from the start that drives Home
-  find_rate_deg_s: 4.0         # (ours) sweep rates, under the supervisor's 5 deg/s and 10 mm/s
-  find_rate_mm_s: 4.0
+  find_rate_deg_s: 5.0         # (ours) sweep rates, at / under the supervisor's 5 deg/s and 10 mm/s
+  find_rate_mm_s: 8.0          #   caps (DIMC pauses above 4 N, below)
   home_rate_deg_s: 5.0         # Home / Return at the supervisor's angular cap
   home_rate_mm_s: 8.0          # (ours)
   approach_gain_per_s: 2.0     # (ours) proportional approach to a sweep target

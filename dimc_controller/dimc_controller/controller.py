@@ -11,8 +11,8 @@ Modes:
   then becomes the acquisition's *start*; every coordinate is relative to it (axes.py).
 - **Find**: the search axes, one at a time: from the pass's base to ``-r``, to ``+r``, tracking
   the (filtered) mask area against the pose where each frame was taken; then to that axis's best
-  position, or back to the base if the axis saw nothing (no area above ``lost_area``), which is
-  the next axis's base. ``r``
+  position, or back to the base if the axis saw nothing (no area above ``lost_area``) or nothing
+  better than at the base (by 10 % and 0.001), which is the next axis's base. ``r``
   starts at ``find_range`` (other axes than the centring one at ``off_axis_range_scale`` of it);
   after a pass without a view (best area below ``found_area``) it widens by ``widen_factor`` up
   to ``max_range``. A frame that shows the task-relevant view ends the sweep at once (Hold).
@@ -56,6 +56,8 @@ ZERO: Twist = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 NO_COUPLING = 'no_coupling'
 POSE_HISTORY_S = 2.0
 CAP_TOLERANCE = 0.01      # [deg or mm]: at the cap within this, Hold stops
+IMPROVEMENT = 1.1         # an axis's best must beat the area at its base by 10 % and
+IMPROVEMENT_ABS = 0.001   # 0.001 of the sector (U-Net noise is ~0.0005) to move the base
 
 
 class Mode(IntEnum):
@@ -136,6 +138,7 @@ class Dimc:
         self._target: np.ndarray | None = None  # Find/Home/Return: where the probe is driven
         self._target_t_ns = 0
         self._axis_best = _Best()
+        self._base_area = 0.0
         self._best = _Best()                    # this acquisition's best
         self._hold_best = _Best()
         self._hold_origin = 0.0
@@ -200,6 +203,7 @@ class Dimc:
         self._base = c.copy()
         self._base[2] = 0.0                    # theta_z is held at the start's
         self._axis_best = _Best()
+        self._base_area = float(np.median(self._areas)) if self._areas else 0.0
         self._phase = 'minus'
         self._aim(t_ns, -self._range())
 
@@ -219,8 +223,11 @@ class Dimc:
                 self._aim(t_ns, +self._range())
             elif self._phase == 'plus':
                 self._phase = 'settle'
+                # To the axis's best if something was seen there and it beats the base (by
+                # more than segmentation noise); else back to the base.
                 if self._axis_best.coords is not None \
-                        and self._axis_best.area >= self.p.lost_area:   # something was seen
+                        and self._axis_best.area >= self.p.lost_area \
+                        and self._axis_best.area > self._base_area * IMPROVEMENT + IMPROVEMENT_ABS:
                     self._target = self._axis_best.coords.copy()
                     self._target[2] = 0.0
                 else:
