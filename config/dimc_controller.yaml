@@ -28,6 +28,7 @@ dimc_controller:
     rate_limit_deg_s: 3.0
     max_correction_deg: 6.0
     found_area: 0.04
+    good_enough_area: 0.045
     lost_area: 0.015
     half_best_fraction: 0.5
     area_filter_frames: 3
@@ -40,4 +41,4 @@ dimc_controller:
     probe_frame: probe
     demonstration_source: results/demonstrations/dimc_demonstration.yaml sha256:eb97589423291a10
     self_probe_source: config/self_probe.yaml sha256:4d863fdde1c5fcce
-    envelope_source: config/dimc_envelope.yaml sha256:9614422e9d5649e6
+    envelope_source: config/dimc_envelope.yaml sha256:b147f7cbf6bd0d60

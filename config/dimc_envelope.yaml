@@ -24,6 +24,9 @@ dimc_envelope:
   found_area: 0.04             # (ours) hysteresis on the area: found / lost (authors 0.015 /
   lost_area: 0.015             #   0.005). Here the lumen's largest section at 60 mL is 0.049 of
                                #   the sector, so Hold starts on a task-quality view (>= 0.04)
+  good_enough_area: 0.045      # (ours) a sweep stops early at a task view this large: a view
+                               #   just at 0.04 lies 12 mm off the lumen's centre here and falls
+                               #   out of the task view when the lumen empties again
   half_best_fraction: 0.5      # Hold area below half its best: back to the best pose, Find
   area_filter_frames: 3        # (ours) median of 3 frames for best and half-best
   lost_timeout_s: 1.0          # (ours) no view for this long in Hold: back to best, Find

@@ -12,6 +12,8 @@ nodes:
   force_console: {package: experiments, executable: force_console, params: false}
   # The same simulator on the bladder phantom (config/phantom_sim_bladder.yaml).
   phantom_sim_bladder: {package: sim_phantom, executable: phantom_sim}
+  # ... and set up for the monitoring main job (config/phantom_sim_monitoring.yaml).
+  phantom_sim_monitoring: {package: sim_phantom, executable: phantom_sim}
   us_perception: {package: us_perception, executable: us_perception}
   fstar_search: {package: us_perception, executable: fstar_search}
   sonologger_driver: {package: sonologger_driver, executable: sonologger_driver}
@@ -43,10 +45,10 @@ stacks:
   sonologger_session_demo: [sonologger_driver_emulated, us_perception, bag_recorder]
   # Contact-adaptive monitoring of the bladder phantom: the whole stack, DIMC over the
   # admittance loop, the supervisor over both.
-  sim_monitoring: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,
+  sim_monitoring: [phantom_sim_monitoring, fr5_bridge, safety_supervisor, force_admittance,
                    us_perception, dimc_controller]
   # Main job of the README (scripts/demo): sim_monitoring with its live line and verdict.
-  sim_monitoring_demo: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,
+  sim_monitoring_demo: [phantom_sim_monitoring, fr5_bridge, safety_supervisor, force_admittance,
                         us_perception, dimc_controller, monitor_console]
   # The robot self-probe on the bladder phantom, the lumen in view (home pose).
   sim_self_probe: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,

@@ -18,8 +18,8 @@ from experiments.live import free_port_overrides
 
 pytestmark = pytest.mark.graph
 
-CI_POSE = 'pose5'
-CI_DURATION_S = 75.0
+CI_POSE = 'pose2'
+CI_DURATION_S = 110.0
 
 
 @pytest.mark.timeout(300)
@@ -27,11 +27,10 @@ def test_one_blind_pose_is_found_and_held_through_a_fill_and_withdrawal(start_st
     summary_path = tmp_path / 'summary.json'
     stack = start_stack(
         '--stack', 'sim_monitoring_demo', '--until', 'monitor_console',
-        '-p', f'phantom_sim_bladder:start_pose:={CI_POSE}',
-        '-p', 'phantom_sim_bladder:syringe_schedule:=hydrodistension_short.yaml',
+        '-p', f'phantom_sim_monitoring:start_pose:={CI_POSE}',
         '-p', f'monitor_console:duration_s:={CI_DURATION_S}',
         '-p', f'monitor_console:summary_path:={summary_path}',
-        *free_port_overrides('phantom_sim_bladder'))
+        *free_port_overrides('phantom_sim_monitoring'))
     try:
         code = stack.proc.wait(timeout=240)
     except subprocess.TimeoutExpired:

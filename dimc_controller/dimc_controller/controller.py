@@ -15,7 +15,8 @@ Modes:
   better than at the base (by 10 % and 0.001), which is the next axis's base. ``r``
   starts at ``find_range`` (other axes than the centring one at ``off_axis_range_scale`` of it);
   after a pass without a view (best area below ``found_area``) it widens by ``widen_factor`` up
-  to ``max_range``. A frame that shows the task-relevant view ends the sweep at once (Hold).
+  to ``max_range``. A frame that shows the task-relevant view with a filtered area of at least
+  ``good_enough_area`` ends the sweep at once (Hold).
   theta_z is never swept. If the rotation away from the start exceeds ``home_rotation_deg``,
   **Home** drives back to the start at the home rate and Find starts its pass again.
 - **Hold**: rate = clip(-k dx / g, +-rate_limit) on the centring axis, nothing while
@@ -285,9 +286,10 @@ class Dimc:
         self._best.offer(filtered, c, seen)
         if self._phase in ('minus', 'plus'):
             self._axis_best.offer(filtered, c, seen)
-        if fr.valid and shows_view(fr.area, fr.dx, fr.largest_component_fraction):
+        if fr.valid and shows_view(fr.area, fr.dx, fr.largest_component_fraction) \
+                and filtered >= self.p.good_enough_area:
             self._enter_hold(t_ns, coords(self._pose_now(t_ns), self._start),
-                             'view good enough: sweep stopped')
+                             f'view good enough (area {filtered:.3f}): sweep stopped')
 
     # ------------------------------------------------------------------------------ Hold
     def _enter_hold(self, t_ns: int, c: np.ndarray, reason: str) -> None:

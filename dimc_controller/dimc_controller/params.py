@@ -110,6 +110,8 @@ class DimcParams:
                                       read_only=True)
     found_area: float = param(0.015, 'A pass found the view if its best area reaches this',
                               minimum=0.0, maximum=1.0, read_only=True)
+    good_enough_area: float = param(0.04, 'A sweep stops early at a task view this large',
+                                    minimum=0.0, maximum=1.0, read_only=True)
     lost_area: float = param(0.005, 'In Hold, an area below this is no view', minimum=0.0,
                              maximum=1.0, read_only=True)
     half_best_fraction: float = param(0.5, 'Hold area below this x best: back to best, Find',
