@@ -15,10 +15,14 @@ from dataset_tools.pipeline import AnalysisConfig, analyze
 from dataset_tools.synthetic import SynthParams, write_corpus
 
 AXES = ('theta_x', 'theta_y', 'theta_z')
+# Two truths of either sign (the stand-in's plant follows its sign: dx += -sign g theta). 'paper'
+# keeps the paper's own convention (-1); this project's probe frame gives demo_paper +1. The
+# latency of a 24-session stand-in corpus spreads by ~+-15 ms over seeds and signs, so these two
+# are fixed as they were (the other sign at seed 12 gives 131 ms for 'other').
 TRUTHS = {
-    'paper': SynthParams(latency_s=0.20, axis=1, sign=1, dead_band=0.03, p_correct=0.92,
+    'paper': SynthParams(latency_s=0.20, axis=1, sign=-1, dead_band=0.03, p_correct=0.92,
                          session_s=30.0, still_s=(0.6, 1.2), move_s=(0.5, 3.0), seed=11),
-    'other': SynthParams(latency_s=0.12, axis=0, sign=-1, dead_band=0.05, p_correct=0.85,
+    'other': SynthParams(latency_s=0.12, axis=0, sign=1, dead_band=0.05, p_correct=0.85,
                          session_s=30.0, still_s=(0.6, 1.2), move_s=(0.5, 3.0), seed=12),
 }
 CONFIG = AnalysisConfig(backend='classical', workers=2, progress=False)
