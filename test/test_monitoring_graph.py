@@ -19,7 +19,11 @@ from experiments.live import free_port_overrides
 pytestmark = pytest.mark.graph
 
 CI_POSE = 'pose2'
-CI_DURATION_S = 110.0
+# The console's experiment, shortened: fill 80 mL over 10 s once the view is held 3 s, 3 s at
+# 140 mL, withdraw over 10 s, 5 s more.
+CI_SYRINGE = ['-p', 'monitor_console:settle_s:=3.0', '-p', 'monitor_console:fill_s:=10.0',
+              '-p', 'monitor_console:plateau_s:=3.0', '-p', 'monitor_console:after_s:=5.0',
+              '-p', 'monitor_console:find_timeout_s:=130.0']
 
 
 @pytest.mark.timeout(300)
@@ -28,7 +32,7 @@ def test_one_blind_pose_is_found_and_held_through_a_fill_and_withdrawal(start_st
     stack = start_stack(
         '--stack', 'sim_monitoring_demo', '--until', 'monitor_console',
         '-p', f'phantom_sim_monitoring:start_pose:={CI_POSE}',
-        '-p', f'monitor_console:duration_s:={CI_DURATION_S}',
+        *CI_SYRINGE,
         '-p', f'monitor_console:summary_path:={summary_path}',
         *free_port_overrides('phantom_sim_monitoring'))
     try:

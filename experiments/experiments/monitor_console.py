@@ -1,11 +1,20 @@
-"""monitor_console: the main job's live line and verdict (contact-adaptive monitoring).
+"""monitor_console: the main job's live line, its hydro-distension, and its verdict.
 
 Prints one line every ``print_period_s``: DIMC's mode (and axis, pass), the mask area and dx,
 whether the task-relevant view is held, |F|, the supervisor's level, and in simulation the
-syringe volume. After ``duration_s`` it prints the summary (time to the first task-relevant view,
-fraction of time held, force mean/SD/peak in contact, supervisor events), writes it as JSON to
-``summary_path`` if set, and exits 0 only if the view was found and then held for
-``min_held_fraction`` of the remaining time (experiments/monitoring.py).
+syringe volume.
+
+The experimenter's part (paper Sec. IV-D): once the view has been held for ``settle_s``, it fills
+the phantom's lumen through ``sim/syringe_cmd`` (``fill_ml`` over ``fill_s``), holds it
+``plateau_s``, withdraws the same volume over ``fill_s``, and ends the run ``after_s`` later. So
+the contact and the lumen change while DIMC holds, whenever Find took. ``fill_ml: 0`` (a real
+phantom, or no syringe) ends the run ``duration_s`` after the first features instead. Without a
+view by ``find_timeout_s`` the run ends too.
+
+At the end it prints the summary (time to the first task-relevant view, fraction of time held,
+force mean/SD/peak in contact, supervisor events), writes it as JSON to ``summary_path`` if set,
+and exits 0 only if the view was found and then held for ``min_held_fraction`` of the remaining
+time (experiments/monitoring.py).
 """
 
 from __future__ import annotations
@@ -22,7 +31,14 @@ from rus_common import qos
 from rus_common.node_main import main_for
 from rus_common.params import declare
 from rus_common.schema import param, validate
-from rus_interfaces.msg import DimcState, ForceState, ImageFeatures, SafetyState, SimTruth
+from rus_interfaces.msg import (
+    DimcState,
+    ForceState,
+    ImageFeatures,
+    SafetyState,
+    SimTruth,
+    SyringeCommand,
+)
 
 MODES = {DimcState.IDLE: 'IDLE', DimcState.FIND: 'FIND', DimcState.HOLD: 'HOLD',
          DimcState.HOME: 'HOME', DimcState.RETURN: 'RETURN'}
@@ -32,8 +48,20 @@ MODES = {DimcState.IDLE: 'IDLE', DimcState.FIND: 'FIND', DimcState.HOLD: 'HOLD',
 class MonitorParams:
     print_period_s: float = param(1.0, 'Trace line period', unit='s', minimum=0.05,
                                   maximum=10.0)
-    duration_s: float = param(120.0, 'Length of the run, from the first features', unit='s',
-                              minimum=5.0, maximum=3600.0)
+    duration_s: float = param(120.0, 'Length of a run without a syringe (fill_ml 0), from the '
+                              'first features', unit='s', minimum=5.0, maximum=3600.0)
+    find_timeout_s: float = param(150.0, 'The run ends if no view is held by then', unit='s',
+                                  minimum=5.0, maximum=3600.0)
+    fill_ml: float = param(80.0, 'Syringe fill once the view is held, then withdrawn (0: none)',
+                           unit='mL', minimum=0.0, maximum=200.0)
+    fill_s: float = param(15.0, 'Duration of the fill and of the withdrawal', unit='s',
+                          minimum=0.5, maximum=120.0)
+    settle_s: float = param(5.0, 'The view is held this long before the fill', unit='s',
+                            minimum=0.0, maximum=120.0)
+    plateau_s: float = param(5.0, 'Time at the full volume before the withdrawal', unit='s',
+                             minimum=0.0, maximum=120.0)
+    after_s: float = param(10.0, 'Time after the withdrawal before the run ends', unit='s',
+                           minimum=0.0, maximum=120.0)
     startup_timeout_s: float = param(120.0, 'Give up if no features arrive by then', unit='s',
                                      minimum=5.0, maximum=600.0)
     min_held_fraction: float = param(0.8, 'Pass: held this fraction of the time after the '
@@ -57,6 +85,11 @@ class MonitorConsole(Node):
         self.truth: SimTruth | None = None
         self.held = False
         self._t0 = self._now()
+        self._held_since_ns: int | None = None
+        self._phase = 'find'                 # find, settle, fill, withdraw, after
+        self._phase_ns = 0
+        self._syringe = self.create_publisher(SyringeCommand, 'sim/syringe_cmd',
+                                              qos.state_stream())
         self.create_subscription(DimcState, 'dimc/state', self._on_dimc, qos.state_stream())
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
         self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
@@ -118,8 +151,35 @@ class MonitorConsole(Node):
                 self.get_logger().error('no us/features: the stack did not come up')
                 raise SystemExit(1)
             return
-        if t >= self.params.duration_s:
+        self._experiment(now, t)
+
+    def _experiment(self, now: int, t: float) -> None:
+        """The run's schedule: find, hold ``settle_s``, fill, plateau, withdraw, ``after_s``."""
+        p = self.params
+        if p.fill_ml <= 0.0:
+            if t >= p.duration_s:
+                self._finish(now)
+            return
+        since = (now - self._phase_ns) * 1e-9
+        if self._phase == 'find':
+            if self.held:
+                self._phase, self._phase_ns = 'settle', now
+            elif t >= p.find_timeout_s:
+                self._finish(now)
+        elif self._phase == 'settle' and since >= p.settle_s:
+            self._send(p.fill_ml)
+            self._phase, self._phase_ns = 'fill', now
+        elif self._phase == 'fill' and since >= p.fill_s + p.plateau_s:
+            self._send(-p.fill_ml)
+            self._phase, self._phase_ns = 'withdraw', now
+        elif self._phase == 'withdraw' and since >= p.fill_s + p.after_s:
             self._finish(now)
+
+    def _send(self, volume_ml: float) -> None:
+        msg = SyringeCommand(volume_ml=volume_ml, duration_s=self.params.fill_s)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self._syringe.publish(msg)
+        self.get_logger().info(f'syringe: {volume_ml:+.0f} mL over {self.params.fill_s:g} s')
 
     def _finish(self, now: int) -> None:
         summary = self.monitor.summary(now)
