@@ -10,19 +10,18 @@ types and QoS as DIMC's features -> command hop, none of its logic.
 
 from __future__ import annotations
 
-import rclpy
 from geometry_msgs.msg import TwistStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from rus_common import qos
+from rus_common.node_main import main_for
 from rus_interfaces.msg import ImageFeatures
 
 
 class FeatureRelay(Node):
 
-    def __init__(self) -> None:
-        super().__init__('bench_feature_relay')
+    def __init__(self, **kwargs) -> None:
+        super().__init__('bench_feature_relay', **kwargs)
         self._pub = self.create_publisher(TwistStamped, 'bench/relay_out',
                                           qos.command(qos.DIMC_CMD_PERIOD_S))
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
@@ -34,18 +33,7 @@ class FeatureRelay(Node):
         self._pub.publish(out)
 
 
-def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = FeatureRelay()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+main = main_for('bench_feature_relay', FeatureRelay)
 
 
 if __name__ == '__main__':

@@ -25,6 +25,7 @@ EDGE = {
     'experiments.live': 'drives the live graph over DDS',
     'experiments.force_bench': 'via experiments.live',
     'experiments.console': 'a console node',
+    'experiments.monitor_console': 'a console node (the main job'"'"'s verdict)',
 }
 
 _PROBE = r"""

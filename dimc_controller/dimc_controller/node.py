@@ -80,17 +80,12 @@ class DimcNode(Node):
             self._tick()
 
     def _on_pose(self, msg: PoseStamped) -> None:
-        q, pos = msg.pose.orientation, msg.pose.position
         try:
-            R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
-        except ValueError:
-            self._drop('fr5/tcp_pose: bad quaternion')
+            pose = pose_of(msg)
+        except ValueError as exc:
+            self._drop(f'fr5/tcp_pose: {exc}')
             return
-        p = np.array([pos.x, pos.y, pos.z])
-        if not np.all(np.isfinite(p)):
-            self._drop('fr5/tcp_pose: non-finite position')
-            return
-        self.core.on_pose(Pose(p, R), _ns(msg.header.stamp))
+        self.core.on_pose(pose, _ns(msg.header.stamp))
 
     def _on_force(self, msg: ForceState) -> None:
         self.core.on_force(msg.force_norm_n, _ns(msg.header.stamp))
@@ -113,6 +108,16 @@ class DimcNode(Node):
         if s.mode != self._last_mode:
             self._last_mode = s.mode
             self.get_logger().info(f'{s.mode.name}: {s.reason}')
+
+
+def pose_of(msg: PoseStamped) -> Pose:
+    """The core's Pose of an ``fr5/tcp_pose`` message; ValueError when it is not finite."""
+    q, pos = msg.pose.orientation, msg.pose.position
+    R = quaternion_to_matrix(q.x, q.y, q.z, q.w)
+    p = np.array([pos.x, pos.y, pos.z])
+    if not np.all(np.isfinite(p)):
+        raise ValueError('non-finite position')
+    return Pose(p, R)
 
 
 def state_message(out: Output, stamp, frame_id: str) -> DimcState:

@@ -16,12 +16,11 @@ import datetime
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.node import Node
 from rclpy.time import Time
 
-from dimc_controller.axes import Pose, quaternion_to_matrix
+from dimc_controller.node import pose_of
 from dimc_controller.self_probe import SelfProbe, SelfProbeConfig, SelfProbeError, render_result
 from rus_common import qos
 from rus_common.node_main import main_for
@@ -55,7 +54,6 @@ class SelfProbeNode(Node):
         self.config = SelfProbeConfig(start_area=p.start_area, rate_deg_s=p.rate_deg_s,
                                       rate_mm_s=p.rate_mm_s, start_timeout_s=p.start_timeout_s)
         self.core = SelfProbe(self.config)
-        self._start_pose: Pose | None = None
         self._cmd_pub = self.create_publisher(TwistStamped, 'dimc/cmd_twist',
                                               qos.command(qos.DIMC_CMD_PERIOD_S))
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
@@ -70,8 +68,10 @@ class SelfProbeNode(Node):
                            msg.valid)
 
     def _on_pose(self, msg: PoseStamped) -> None:
-        q, pos = msg.pose.orientation, msg.pose.position
-        pose = Pose(np.array([pos.x, pos.y, pos.z]), quaternion_to_matrix(q.x, q.y, q.z, q.w))
+        try:
+            pose = pose_of(msg)
+        except ValueError:
+            return                    # a bad pose: the next one (8 ms later) serves
         self.core.on_pose(pose, Time.from_msg(msg.header.stamp).nanoseconds)
 
     def _tick(self) -> None:

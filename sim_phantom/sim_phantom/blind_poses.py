@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim_phantom.ultrasound.probe import ConvexProbe
-from sim_phantom.ultrasound.scene import UsScene
+from sim_phantom.ultrasound.scene import UsScene, axis_rotation
 
 R_HOME = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 """Probe axes in the world at home (columns x, y, z): x = world +y, y = world +x, z = down."""
@@ -58,14 +58,6 @@ CONTACT_FORCE_N = 3.0
 # 22 mm flat, its lowest line through the TCP.
 FACE_HALF_LENGTH_M = 0.023
 FACE_HALF_WIDTH_M = 0.012
-
-
-def _rot(axis: int, deg: float) -> np.ndarray:
-    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R = np.eye(3)
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
 
 
 @dataclass(frozen=True)
@@ -100,7 +92,8 @@ class BlindPose:
     def offset_T(self) -> np.ndarray:
         """4x4 pose of the start probe frame in the reference probe frame, m."""
         T = np.eye(4)
-        T[:3, :3] = _rot(0, self.rx_deg) @ _rot(1, self.ry_deg) @ _rot(2, self.rz_deg)
+        T[:3, :3] = (axis_rotation(0, self.rx_deg) @ axis_rotation(1, self.ry_deg)
+                     @ axis_rotation(2, self.rz_deg))
         T[:3, 3] = (self.x_mm * 1e-3, self.y_mm * 1e-3, 0.0)
         return T
 
@@ -173,9 +166,9 @@ def search_T_world(T: np.ndarray, axis: str, amount: float, surface_z_m: float) 
     mm; the result is kept on the surface (seat_on_surface)."""
     out = T.copy()
     if axis == 'rx':
-        out[:3, :3] = T[:3, :3] @ _rot(0, amount)
+        out[:3, :3] = T[:3, :3] @ axis_rotation(0, amount)
     elif axis == 'ry':
-        out[:3, :3] = T[:3, :3] @ _rot(1, amount)
+        out[:3, :3] = T[:3, :3] @ axis_rotation(1, amount)
     elif axis == 'y':
         out[:3, 3] = T[:3, 3] + amount * 1e-3 * T[:3, 1]
     else:

@@ -8,6 +8,15 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def axis_rotation(axis: int, deg: float) -> np.ndarray:
+    """The rotation by ``deg`` degrees about axis 0 (x), 1 (y) or 2 (z), as a 3x3 matrix."""
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R = np.eye(3)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
 @dataclass(frozen=True)
 class UsScene:
     """One frame's geometry and contact, all in the world frame.

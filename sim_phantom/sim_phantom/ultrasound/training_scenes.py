@@ -31,13 +31,13 @@ frame is reproducible. Block scenes draw volume and depth from the same bands cu
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from functools import partial
 
 import numpy as np
 
+from sim_phantom.ultrasound.scene import axis_rotation
 from sim_phantom.world import LUMEN_ASPECT, lumen_radii_m
 
 SPLITS = {'train': 1, 'val': 2, 'test': 3}
@@ -190,21 +190,14 @@ def no_contact_spec(index: int) -> SceneSpec:
     return replace(spec, contact=True, force_n=float(rng.uniform(0.0, 0.1)))
 
 
-def _rot(axis: int, deg: float) -> np.ndarray:
-    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R = np.eye(3)
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
 def probe_pose(inplane_deg: float, tilt_deg: float, yaw_deg: float,
                lift_m: float = 0.0) -> np.ndarray:
     """4x4 probe pose over the surface z = 0: beam pointing down (probe z = -world z, x = world x),
     then turned about the beam, tilted about x and rotated in-plane about y, in the probe frame.
     The TCP is at the origin, ``lift_m`` above the surface."""
     base = np.diag([1.0, -1.0, -1.0])
-    R = base @ _rot(2, yaw_deg) @ _rot(0, tilt_deg) @ _rot(1, inplane_deg)
+    R = (base @ axis_rotation(2, yaw_deg) @ axis_rotation(0, tilt_deg)
+         @ axis_rotation(1, inplane_deg))
     T = np.eye(4)
     T[:3, :3] = R
     T[2, 3] = lift_m
