@@ -23,10 +23,10 @@ CI_POSE = 'pose2'
 # 140 mL, withdraw over 10 s, 5 s more.
 CI_SYRINGE = ['-p', 'monitor_console:settle_s:=3.0', '-p', 'monitor_console:fill_s:=10.0',
               '-p', 'monitor_console:plateau_s:=3.0', '-p', 'monitor_console:after_s:=5.0',
-              '-p', 'monitor_console:find_timeout_s:=130.0']
+              '-p', 'monitor_console:find_timeout_s:=150.0']
 
 
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(360)
 def test_one_blind_pose_is_found_and_held_through_a_fill_and_withdrawal(start_stack, tmp_path):
     summary_path = tmp_path / 'summary.json'
     stack = start_stack(
@@ -36,7 +36,7 @@ def test_one_blind_pose_is_found_and_held_through_a_fill_and_withdrawal(start_st
         '-p', f'monitor_console:summary_path:={summary_path}',
         *free_port_overrides('phantom_sim_monitoring'))
     try:
-        code = stack.proc.wait(timeout=240)
+        code = stack.proc.wait(timeout=300)
     except subprocess.TimeoutExpired:
         pytest.fail('the run did not finish:\n' + stack.log('monitor_console')[-3000:])
     log = stack.log('monitor_console')

@@ -12,14 +12,17 @@ phantom, or no syringe) ends the run ``duration_s`` after the first features ins
 view by ``find_timeout_s`` the run ends too.
 
 At the end it prints the summary (time to the first task-relevant view, fraction of time held,
-force mean/SD/peak in contact, supervisor events), writes it as JSON to ``summary_path`` if set,
-and exits 0 only if the view was found and then held for ``min_held_fraction`` of the remaining
-time (experiments/monitoring.py).
+force mean/SD/peak in contact, supervisor events; the force is the supervisor's |F| from
+``safety/state``, at its 10 Hz heartbeat and at every change of level, so a retreat's force is
+in it: a 125 Hz subscription costs a loaded 2-core machine more than it tells), writes it as
+JSON to ``summary_path`` if set, and exits 0 only if the view was found and then held for
+``min_held_fraction`` of the remaining time (experiments/monitoring.py).
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,7 +36,6 @@ from rus_common.params import declare
 from rus_common.schema import param, validate
 from rus_interfaces.msg import (
     DimcState,
-    ForceState,
     ImageFeatures,
     SafetyState,
     SimTruth,
@@ -80,7 +82,6 @@ class MonitorConsole(Node):
         self.monitor = Monitor()
         self.dimc: DimcState | None = None
         self.features: ImageFeatures | None = None
-        self.force: ForceState | None = None
         self.safety: SafetyState | None = None
         self.truth: SimTruth | None = None
         self.held = False
@@ -92,7 +93,6 @@ class MonitorConsole(Node):
                                               qos.state_stream())
         self.create_subscription(DimcState, 'dimc/state', self._on_dimc, qos.state_stream())
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
-        self.create_subscription(ForceState, 'force/state', self._on_force, qos.state_stream())
         self.create_subscription(SafetyState, 'safety/state', self._on_safety,
                                  qos.latched_state())
         self.create_subscription(SimTruth, 'sim/truth', self._on_truth, qos.state_stream())
@@ -110,13 +110,11 @@ class MonitorConsole(Node):
                                              msg.area, msg.dx, msg.largest_component_fraction,
                                              msg.valid)
 
-    def _on_force(self, msg: ForceState) -> None:
-        self.force = msg
-        self.monitor.on_force(self._now(), msg.force_norm_n)
-
     def _on_safety(self, msg: SafetyState) -> None:
         self.safety = msg
-        self.monitor.on_safety(self._now(), msg.level, msg.reason)
+        now = self._now()
+        self.monitor.on_safety(now, msg.level, msg.reason)
+        self.monitor.on_force(now, msg.force_norm_n)
 
     def _on_truth(self, msg: SimTruth) -> None:
         self.truth = msg
@@ -137,8 +135,8 @@ class MonitorConsole(Node):
             parts.append(f'area={f.area:.3f} dx={f.dx:+.3f}'
                          f'{"" if f.valid else " (" + f.gate_reason + ")"}')
         parts.append('VIEW HELD' if self.held else 'no view')
-        if self.force is not None:
-            parts.append(f'|F|={self.force.force_norm_n:4.2f}N')
+        if self.safety is not None and math.isfinite(self.safety.force_norm_n):
+            parts.append(f'|F|={self.safety.force_norm_n:4.2f}N')
         if self.safety is not None:
             s = self.safety
             parts.append(f'safety={LEVEL_NAMES.get(s.level, s.level)}'
