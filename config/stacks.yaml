@@ -8,12 +8,15 @@ nodes:
   force_admittance: {package: force_admittance, executable: force_admittance}
   safety_ramp_demo: {package: safety_supervisor, executable: safety_ramp_demo, params: false}
   phantom_sim: {package: sim_phantom, executable: phantom_sim}
-  fr5_bridge: {package: fr5_bridge, executable: fr5_bridge}
+  # The servo loop: below the supervisor, above everything that is not real-time.
+  fr5_bridge: {package: fr5_bridge, executable: fr5_bridge, rt_priority: 45}
   force_console: {package: experiments, executable: force_console, params: false}
   # The same simulator on the bladder phantom (config/phantom_sim_bladder.yaml).
   phantom_sim_bladder: {package: sim_phantom, executable: phantom_sim}
   # ... and set up for the monitoring main job (config/phantom_sim_monitoring.yaml).
-  phantom_sim_monitoring: {package: sim_phantom, executable: phantom_sim}
+  # The simulated hardware keeps its 1 kHz world and 8 ms state push as a real controller does
+  # on its own CPU: on 2 cores the seven Python processes of the monitoring stack need it.
+  phantom_sim_monitoring: {package: sim_phantom, executable: phantom_sim, rt_priority: 40}
   us_perception: {package: us_perception, executable: us_perception}
   fstar_search: {package: us_perception, executable: fstar_search}
   sonologger_driver: {package: sonologger_driver, executable: sonologger_driver}
