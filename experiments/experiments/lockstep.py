@@ -21,7 +21,6 @@ what the controllers saw, for scoring only; no commander reads it.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,10 +39,11 @@ from fr5_bridge.session import activation_calls, servo_cart_params
 from fr5_emulator.controller import Fr5Controller
 from rus_common.schema import from_params_file
 from safety_supervisor.params import SupervisorParams
-from safety_supervisor.supervisor import Level, SafetySupervisor
+from safety_supervisor.supervisor import SafetySupervisor
 from sim_phantom.ultrasound import BModeSynthesizer
 from sim_phantom.world import DT_S, World, WorldConfig
 from us_perception.features import Features
+from us_perception.geometry import ScanConverter
 from us_perception.params import PerceptionParams
 from us_perception.pipeline import PerceptionPipeline
 from us_perception.segmenters import make_segmenter
@@ -120,9 +120,6 @@ class Trace:
     level: list[int] = field(default_factory=list)
     level_changes: list[tuple[int, int, str]] = field(default_factory=list)
 
-    def arrays(self) -> dict[str, np.ndarray]:
-        return {k: np.asarray(v) for k, v in vars(self).items() if k != 'level_changes'}
-
 
 def pose_of(tcp_pose_mm_deg) -> Pose:
     """A controller TCP pose (mm, deg) as the bridge publishes it, then as DIMC reads it."""
@@ -142,7 +139,6 @@ class LockstepRig:
         self.controller = Fr5Controller(self.world, state_period_ms=b.state_period_ms)
         self.supervisor = SafetySupervisor(params.supervisor)
         pc = params.perception.pipeline_config()
-        from us_perception.geometry import ScanConverter
         conv = ScanConverter(pc.geometry)
         seg = make_segmenter(params.perception.segmenter, model_path=None,
                              threads=params.perception.threads, shape=conv.sector_shape,
@@ -278,22 +274,7 @@ class LockstepRig:
         tr.valid.append(f.valid)
         tr.gate_reason.append(f.gate_reason)
         tr.true_area_px.append(int(frame.mask.sum()))
-        self.last_frame = frame
         return f
-
-    def level_now(self) -> Level:
-        return Level(self.trace.level[-1]) if self.trace.level else Level.FAULT
-
-
-def force_in_band(trace: Trace, target_n: float, band_n: float, from_s: float = 0.0) -> float:
-    """Fraction of state periods after ``from_s`` whose true contact force is within
-    ``target_n +- band_n``."""
-    t = np.asarray(trace.force_t_ns) * 1e-9
-    f = np.asarray(trace.true_force_n)
-    sel = t >= t[0] + from_s if len(t) else t
-    if not np.any(sel):
-        return math.nan
-    return float(np.mean(np.abs(f[sel] - target_n) <= band_n))
 
 
 class DimcCommander:
