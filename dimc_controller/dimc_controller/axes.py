@@ -14,6 +14,7 @@ caps, a WARN) is seen as it is.
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import NamedTuple
 
 import numpy as np
@@ -145,3 +146,31 @@ def axis_twist(axis: str, rate: float) -> tuple[float, ...]:
     i = _TWIST[check_axis(axis)]
     t[i] = math.radians(rate) if axis in ROTATION_AXES else rate * 1e-3
     return tuple(t)
+
+
+class PoseHistory:
+    """Measured poses of the last ``span_s`` seconds, to find where the probe was when a frame
+    was taken (frames arrive a perception latency after their stamp)."""
+
+    def __init__(self, span_s: float = 2.0) -> None:
+        self._span_ns = int(span_s * 1e9)
+        self._poses: deque[tuple[int, Pose]] = deque()
+
+    def add(self, pose: Pose, t_ns: int) -> None:
+        self._poses.append((t_ns, pose))
+        while t_ns - self._poses[0][0] > self._span_ns:
+            self._poses.popleft()
+
+    def latest(self) -> tuple[int, Pose] | None:
+        return self._poses[-1] if self._poses else None
+
+    def at(self, t_ns: int) -> Pose | None:
+        """The newest pose measured at or before ``t_ns``, else the oldest (None if empty)."""
+        if not self._poses:
+            return None
+        best = self._poses[0][1]
+        for t, pose in self._poses:
+            if t > t_ns:
+                break
+            best = pose
+        return best

@@ -44,6 +44,7 @@ import numpy as np
 from dimc_controller.axes import (
     ROTATION_AXES,
     Pose,
+    PoseHistory,
     coord_index,
     coords,
     total_rotation_deg,
@@ -123,7 +124,7 @@ class Dimc:
         self.p = params
         self.axes = params.axes
         self._c = coord_index(params.centring_axis)
-        self._poses: deque[tuple[int, Pose]] = deque()
+        self._poses = PoseHistory(POSE_HISTORY_S)
         self._frames: list[Frame] = []         # frames not yet used by a tick
         self._last_frame: Frame | None = None
         self._areas: deque[float] = deque(maxlen=params.area_filter_frames)
@@ -149,9 +150,7 @@ class Dimc:
 
     # ------------------------------------------------------------------------------ inputs
     def on_pose(self, pose: Pose, t_ns: int) -> None:
-        self._poses.append((t_ns, pose))
-        while self._poses and t_ns - self._poses[0][0] > POSE_HISTORY_S * 1e9:
-            self._poses.popleft()
+        self._poses.add(pose, t_ns)
 
     def on_force(self, force_norm_n: float, t_ns: int) -> None:
         self._force_n, self._force_t_ns = force_norm_n, t_ns
@@ -380,20 +379,13 @@ class Dimc:
         self.transitions.append((t_ns, mode, reason))
 
     def _pose_now(self, t_ns: int) -> Pose | None:
-        if not self._poses or t_ns - self._poses[-1][0] > self.p.pose_timeout_s * 1e9:
+        newest = self._poses.latest()
+        if newest is None or t_ns - newest[0] > self.p.pose_timeout_s * 1e9:
             return None
-        return self._poses[-1][1]
+        return newest[1]
 
     def _pose_at(self, t_ns: int) -> Pose | None:
-        """The newest pose measured at or before ``t_ns`` (a frame's stamp), else the oldest."""
-        if not self._poses:
-            return None
-        best = self._poses[0][1]
-        for t, pose in self._poses:
-            if t > t_ns:
-                break
-            best = pose
-        return best
+        return self._poses.at(t_ns)
 
     def _out(self, twist: Twist, hold_reason: str, pose: Pose | None) -> Output:
         f = self._last_frame

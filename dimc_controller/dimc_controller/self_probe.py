@@ -33,6 +33,7 @@ from dimc_controller.axes import (
     ROTATION_AXES,
     SEARCH_AXES,
     Pose,
+    PoseHistory,
     axis_twist,
     coord_index,
     coords,
@@ -233,21 +234,19 @@ class SelfProbe:
     done: bool = False
     _ref: Pose | None = None
     _pose: Pose | None = None
-    _poses: list[tuple[int, Pose]] = field(default_factory=list)
+    _poses: PoseHistory = field(default_factory=PoseHistory)
     _area: float = 0.0
 
     def on_pose(self, pose: Pose, t_ns: int) -> None:
         self._pose = pose
-        self._poses.append((t_ns, pose))
-        if len(self._poses) > 400:
-            del self._poses[:200]
+        self._poses.add(pose, t_ns)
 
     def on_frame(self, t_ns: int, area: float, dx: float, valid: bool) -> None:
         """One frame's features (stamp = the frame's time)."""
         self._area = area if valid else 0.0
         if self.start_ns is None or self._ref is None or self.done:
             return
-        pose = self._pose_at(t_ns)
+        pose = self._poses.at(t_ns)
         slot, resting = self.phase(t_ns)
         if pose is None or slot >= len(self.config.slots()):
             return
@@ -287,14 +286,6 @@ class SelfProbe:
         axis, sign = slots[slot]
         rate = c.rate_deg_s if axis in ROTATION_AXES else c.rate_mm_s
         return axis_twist(axis, sign * rate)
-
-    def _pose_at(self, t_ns: int) -> Pose | None:
-        best = None
-        for t, pose in self._poses:
-            if t > t_ns:
-                break
-            best = pose
-        return best if best is not None else (self._poses[0][1] if self._poses else None)
 
     def result(self) -> SelfProbeResult:
         if not self.done:
