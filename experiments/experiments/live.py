@@ -213,7 +213,14 @@ class LiveBench:
                          f'safety {self.driver.safety}); logs in {self.log_dir}')
 
     def set_admittance(self, *, force_target_n: float | None = None,
-                       enabled: bool | None = None, timeout_s: float = 10.0) -> None:
+                       enabled: bool | None = None, timeout_s: float = 30.0,
+                       attempt_s: float = 5.0) -> None:
+        """Set force_admittance's run-time parameters through its set_parameters service.
+
+        The call is idempotent, so an attempt that gets no answer within ``attempt_s`` is sent
+        again: a Fast DDS service can match the request writer before the reply reader, and the
+        first reply is then lost (ros2/rclpy#1191) - seen on a loaded 2-core machine right
+        after the stack started."""
         params = []
         if force_target_n is not None:
             params.append(Parameter(name='force_target_n', value=ParameterValue(
@@ -222,14 +229,23 @@ class LiveBench:
             params.append(Parameter(name='enabled', value=ParameterValue(
                 type=ParameterType.PARAMETER_BOOL, bool_value=bool(enabled))))
         client = self.driver.param_client
+        end = time.monotonic() + timeout_s
         if not client.wait_for_service(timeout_sec=timeout_s):
             raise BenchError('force_admittance/set_parameters not available')
-        future = client.call_async(SetParameters.Request(parameters=params))
-        end = time.monotonic() + timeout_s
-        while not future.done():
-            if time.monotonic() > end:
-                raise BenchError('set_parameters timed out')
-            time.sleep(0.01)
+        attempts = 0
+        while True:
+            attempts += 1
+            future = client.call_async(SetParameters.Request(parameters=params))
+            give_up = min(end, time.monotonic() + attempt_s)
+            while not future.done() and time.monotonic() < give_up:
+                self._check_alive()
+                time.sleep(0.01)
+            if future.done():
+                break
+            client.remove_pending_request(future)
+            if time.monotonic() >= end:
+                raise BenchError(f'set_parameters got no answer in {timeout_s:g} s '
+                                 f'({attempts} attempts)')
         for r in future.result().results:
             if not r.successful:
                 raise BenchError(f'force_admittance refused the parameters: {r.reason}')

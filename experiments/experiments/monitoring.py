@@ -24,6 +24,7 @@ class Monitor:
     start_ns: int | None = None
     view: ViewTracker = field(default_factory=ViewTracker)
     forces: list[float] = field(default_factory=list)
+    force_ns: list[int] = field(default_factory=list)
     contact_ns: int | None = None
     events: list[tuple[int, str, str]] = field(default_factory=list)   # (t, level, reason)
     _level: str | None = None
@@ -46,6 +47,7 @@ class Monitor:
             self.contact_ns = t_ns
         if self.contact_ns is not None:
             self.forces.append(force_n)
+            self.force_ns.append(t_ns)
 
     def on_safety(self, t_ns: int, level: int, reason: str) -> None:
         name = LEVEL_NAMES.get(level, str(level))
@@ -62,8 +64,11 @@ class Monitor:
         after = duration - first + 3.0 if first is not None else 0.0  # the run counts from start
         f = np.asarray(self.forces)
         counts: dict[str, int] = {}
-        for _, name, _ in self.events:
+        reasons: dict[str, int] = {}
+        for _, name, why in self.events:
             counts[name] = counts.get(name, 0) + 1
+            if why:
+                reasons[f'{name}:{why}'] = reasons.get(f'{name}:{why}', 0) + 1
         return {
             'duration_s': round(duration, 1),
             'time_to_first_view_s': None if first is None else round(first, 1),
@@ -74,7 +79,10 @@ class Monitor:
             'force_mean_n': round(float(f.mean()), 3) if f.size else None,
             'force_sd_n': round(float(f.std()), 3) if f.size else None,
             'force_peak_n': round(float(f.max()), 3) if f.size else None,
+            'force_peak_at_s': round((self.force_ns[int(f.argmax())] - start) * 1e-9, 1)
+            if f.size else None,
             'supervisor_events': counts,
+            'supervisor_reasons': reasons,
         }
 
 

@@ -25,6 +25,7 @@ from rus_interfaces.msg import ForceState, ImageFeatures
 from us_perception.fstar import SAFE_MAX_N, SAFE_MIN_N, FStarParams, FStarSearch, write_report
 
 EXIT_NO_FSTAR = 3
+CALL_RETRY_NS = 5_000_000_000     # a parameter call with no reply after this is sent again
 
 
 @dataclass(frozen=True)
@@ -125,16 +126,25 @@ class FStarSearchNode(Node):
 
     def _call(self, kind: str, request) -> None:
         client = self._set if kind == 'set' else self._get
-        self._pending = (kind, client.call_async(request))
+        self._pending = (kind, client.call_async(request), request, self._now())
 
     def _call_set(self, value: float) -> None:
         self._call('set', SetParameters.Request(parameters=[_double('force_target_n', value)]))
 
     def _reply(self):
         """The finished call's (kind, response), or None while it runs or when there is none."""
-        if self._pending is None or not self._pending[1].done():
+        if self._pending is None:
             return None
-        kind, future = self._pending
+        kind, future, request, sent_ns = self._pending
+        if not future.done():
+            if self._now() - sent_ns > CALL_RETRY_NS:
+                # An idempotent call; a Fast DDS reply can be lost when the reply reader was
+                # not matched yet (ros2/rclpy#1191): ask again.
+                (self._set if kind == 'set' else self._get).remove_pending_request(future)
+                self.get_logger().warning(f'{kind}_parameters: no reply in '
+                                          f'{CALL_RETRY_NS * 1e-9:g} s, asking again')
+                self._call(kind, request)
+            return None
         self._pending = None
         res = future.result()
         if kind == 'set' and (res is None or not all(r.successful for r in res.results)):
