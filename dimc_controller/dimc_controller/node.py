@@ -23,6 +23,7 @@ from dimc_controller.axes import Pose, matrix_to_quaternion, quaternion_to_matri
 from dimc_controller.controller import Dimc, Frame, Output
 from dimc_controller.params import DimcParams
 from rus_common import qos
+from rus_common.messages import twist_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
 from rus_interfaces.msg import DimcState, ForceState, ImageFeatures
@@ -96,13 +97,7 @@ class DimcNode(Node):
         self._timer.reset()
         out = self.core.step(now.nanoseconds)
         stamp = now.to_msg()
-        cmd = TwistStamped()
-        cmd.header.stamp = stamp
-        cmd.header.frame_id = self.params.probe_frame
-        t = cmd.twist
-        t.linear.x, t.linear.y, t.linear.z = out.twist[0], out.twist[1], 0.0
-        t.angular.x, t.angular.y, t.angular.z = out.twist[3], out.twist[4], out.twist[5]
-        self._cmd_pub.publish(cmd)
+        self._cmd_pub.publish(cmd_message(out, stamp, self.params.probe_frame))
         self._state_pub.publish(state_message(out, stamp, self.params.probe_frame))
         s = out.status
         if s.mode != self._last_mode:
@@ -118,6 +113,12 @@ def pose_of(msg: PoseStamped) -> Pose:
     if not np.all(np.isfinite(p)):
         raise ValueError('non-finite position')
     return Pose(p, R)
+
+
+def cmd_message(out: Output, stamp, frame_id: str) -> TwistStamped:
+    """``dimc/cmd_twist``: the core's twist, linear z always 0 (the force loop's axis)."""
+    v = out.twist
+    return twist_stamped((v[0], v[1], 0.0, v[3], v[4], v[5]), stamp, frame_id)
 
 
 def state_message(out: Output, stamp, frame_id: str) -> DimcState:

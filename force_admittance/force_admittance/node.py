@@ -12,9 +12,10 @@ import math
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from rclpy.node import Node
 
-from force_admittance.admittance import admittance_vz, force_norm
+from force_admittance.admittance import AdmittanceOutput, admittance_vz, force_norm
 from force_admittance.params import AdmittanceParams
 from rus_common import qos
+from rus_common.messages import twist_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare, on_update
 from rus_interfaces.msg import ForceState
@@ -51,18 +52,21 @@ class ForceAdmittanceNode(Node):
                 f"ft/wrench: dropped (frame '{msg.header.frame_id}', |F| = {norm}); "
                 f'{self.dropped} dropped', throttle_duration_sec=1.0)
             return
-        out = admittance_vz(norm, self.params)
-        cmd = TwistStamped()
-        cmd.header.stamp = msg.header.stamp
-        cmd.header.frame_id = self.params.probe_frame
-        cmd.twist.linear.z = out.vz_m_s
+        cmd, state = force_messages(admittance_vz(norm, self.params), self.params,
+                                    msg.header.stamp)
         self._cmd_pub.publish(cmd)
-        state = ForceState(force_target_n=self.params.force_target_n,
-                           force_norm_n=out.force_norm_n, error_n=out.error_n,
-                           in_band=out.in_band, enabled=self.params.enabled,
-                           cmd_vz_m_s=out.vz_m_s)
-        state.header = cmd.header
         self._state_pub.publish(state)
+
+
+def force_messages(out: AdmittanceOutput, params: AdmittanceParams,
+                   stamp) -> tuple[TwistStamped, ForceState]:
+    """``force/cmd_vz`` and ``force/state`` for one wrench, stamped with the wrench's stamp."""
+    cmd = twist_stamped((0.0, 0.0, out.vz_m_s, 0.0, 0.0, 0.0), stamp, params.probe_frame)
+    state = ForceState(force_target_n=params.force_target_n, force_norm_n=out.force_norm_n,
+                       error_n=out.error_n, in_band=out.in_band, enabled=params.enabled,
+                       cmd_vz_m_s=out.vz_m_s)
+    state.header = cmd.header
+    return cmd, state
 
 
 main = main_for('force_admittance', ForceAdmittanceNode)

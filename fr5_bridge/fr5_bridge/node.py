@@ -39,6 +39,7 @@ from fr5_bridge.protocol import RobotState
 from fr5_bridge.runner import SessionRunner
 from fr5_bridge.session import BridgeSession
 from rus_common import qos
+from rus_common.messages import pose_stamped, wrench_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
 from rus_common.stamps import ClockOffset, TopicStamps, observe_clocks
@@ -159,13 +160,8 @@ class Fr5BridgeNode(Node):
         stamp = Time(nanoseconds=self._state_stamps.ros_ns(t_recv_ns),
                      clock_type=self.get_clock().clock_type).to_msg()
         if verdict.publish_wrench:
-            w = WrenchStamped()
-            w.header.stamp = stamp
-            w.header.frame_id = self.params.probe_frame
-            f = verdict.wrench
-            w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f[0], f[1], f[2]
-            w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = f[3], f[4], f[5]
-            self._wrench_pub.publish(w)
+            self._wrench_pub.publish(wrench_stamped(verdict.wrench, stamp,
+                                                    self.params.probe_frame))
             self.wrenches_published += 1
             self.wrench_latency_ns.append(time.monotonic_ns() - t_recv_ns)
 
@@ -177,14 +173,8 @@ class Fr5BridgeNode(Node):
         js.effort = list(state.joint_torque_nm)
         self._joint_pub.publish(js)
 
-        pose = PoseStamped()
-        pose.header.stamp = stamp
-        pose.header.frame_id = self.params.base_frame
-        (px, py, pz), (qx, qy, qz, qw) = pose_to_si(state.tcp_pose)
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = px, py, pz
-        o = pose.pose.orientation
-        o.x, o.y, o.z, o.w = qx, qy, qz, qw
-        self._pose_pub.publish(pose)
+        self._pose_pub.publish(pose_stamped(*pose_to_si(state.tcp_pose), stamp,
+                                            self.params.base_frame))
         self._publish_status()
 
     # ================================================================== status

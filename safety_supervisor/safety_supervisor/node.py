@@ -12,6 +12,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 
 from rus_common import qos
+from rus_common.messages import twist_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
 from rus_interfaces.msg import SafetyState
@@ -95,12 +96,8 @@ class SafetySupervisorNode(Node):
         self._publish_state(self._out, force=True)
 
     def _publish(self, out: Output) -> None:
-        msg = TwistStamped()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = self.params.probe_frame
-        v, w = msg.twist.linear, msg.twist.angular
-        v.x, v.y, v.z, w.x, w.y, w.z = out.twist
-        self._cmd_pub.publish(msg)
+        self._cmd_pub.publish(twist_stamped(out.twist, self.get_clock().now().to_msg(),
+                                            self.params.probe_frame))
         self._publish_state(out)
 
     def _publish_state(self, out: Output, force: bool = False) -> None:
@@ -117,16 +114,22 @@ class SafetySupervisorNode(Node):
                 self.get_logger().warn(text)
         self._last_state = key
         now = self.get_clock().now()
-        wrench, dimc, force_cmd = self.core.freshness(now.nanoseconds)
-        p = self.params
-        msg = SafetyState(
-            level=int(out.level), reason=out.reason, force_norm_n=float(out.force_norm_n),
-            warn_force_n=p.warn_force_n, retreat_force_n=p.retreat_force_n,
-            wrench_fresh=wrench, dimc_fresh=dimc, admittance_fresh=force_cmd,
-            retreat_count=self.core.retreat_count, dropped_messages=self.dropped)
-        msg.header.stamp = now.to_msg()
-        msg.header.frame_id = p.probe_frame
-        self._state_pub.publish(msg)
+        self._state_pub.publish(state_message(out, self.core, self.params, now.nanoseconds,
+                                              now.to_msg(), self.dropped))
+
+
+def state_message(out: Output, core: SafetySupervisor, params: SupervisorParams, now_ns: int,
+                  stamp, dropped: int = 0) -> SafetyState:
+    """``safety/state`` for the core's last output, its inputs' freshness at ``now_ns``."""
+    wrench, dimc, force_cmd = core.freshness(now_ns)
+    msg = SafetyState(
+        level=int(out.level), reason=out.reason, force_norm_n=float(out.force_norm_n),
+        warn_force_n=params.warn_force_n, retreat_force_n=params.retreat_force_n,
+        wrench_fresh=wrench, dimc_fresh=dimc, admittance_fresh=force_cmd,
+        retreat_count=core.retreat_count, dropped_messages=dropped)
+    msg.header.stamp = stamp
+    msg.header.frame_id = params.probe_frame
+    return msg
 
 
 main = main_for('safety_supervisor', SafetySupervisorNode)

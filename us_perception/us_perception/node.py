@@ -22,6 +22,7 @@ from rus_common.images import mono8_image
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 from rus_interfaces.msg import ImageFeatures
+from us_perception.features import Features
 from us_perception.geometry import GeometryError, ScanConverter
 from us_perception.params import PerceptionParams
 from us_perception.pipeline import PerceptionPipeline
@@ -94,12 +95,7 @@ class PerceptionNode(Node):
             return
         res = self.pipeline.process(frame)
         f = res.features
-        out = ImageFeatures(area=f.area, dx=f.dx,
-                            largest_component_fraction=f.largest_component_fraction,
-                            coupling_quality=f.coupling_quality, valid=f.valid,
-                            gate_reason=f.gate_reason)
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = self.params.probe_frame
+        out = features_message(f, msg.header.stamp, self.params.probe_frame)
         self._features_pub.publish(out)
         if self.params.publish_images:
             self._sector_pub.publish(mono8_image(res.sector, out.header.stamp,
@@ -121,6 +117,17 @@ class PerceptionNode(Node):
             self._stage_sum[:] = 0.0
             self._stats_n = 0
             self._stats_t = now
+
+
+def features_message(f: Features, stamp, frame_id: str) -> ImageFeatures:
+    """A frame's features as ``us/features``, stamped with the frame's own stamp."""
+    out = ImageFeatures(area=f.area, dx=f.dx,
+                        largest_component_fraction=f.largest_component_fraction,
+                        coupling_quality=f.coupling_quality, valid=f.valid,
+                        gate_reason=f.gate_reason)
+    out.header.stamp = stamp
+    out.header.frame_id = frame_id
+    return out
 
 
 main = main_for('us_perception', PerceptionNode)
