@@ -29,6 +29,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 
 from rus_bag import records as rec
+from rus_bag.cdr import zero_padding
 from rus_bag.errors import BagError
 from rus_bag.layout import (
     COMPRESSIONS,
@@ -102,8 +103,12 @@ class BagWriter:
                  chunk_duration_ns: int = DEFAULT_CHUNK_DURATION_NS,
                  chunk_bytes: int = DEFAULT_CHUNK_BYTES, compression: str = 'zstd',
                  metadata: dict[str, Any] | None = None, fsync: bool = False,
-                 compression_level: int = 1) -> None:
+                 compression_level: int = 1, reproducible: bool = False) -> None:
+        """``reproducible``: zero the CDR padding of every message :meth:`write` serializes
+        (rus_bag.cdr), so equal messages at equal times give a byte-identical file (the lockstep
+        runner's bags); costs about 15 us a message."""
         path = Path(path)
+        self.reproducible = bool(reproducible)
         if compression == '':
             compression = 'none'
         if compression not in COMPRESSIONS:
@@ -240,7 +245,10 @@ class BagWriter:
             ch = self._channels[(normalize_topic(topic), msgtype)]
             assert ch.id == cid
             self._by_class[(topic, type(msg))] = ch
-        self._add(ch, serialize_message(msg), t_ns, publish_time_ns)
+        data = serialize_message(msg)
+        if self.reproducible:
+            data = zero_padding(data, type(msg))
+        self._add(ch, data, t_ns, publish_time_ns)
 
     def write_raw(self, topic: str, msgtype: str, data: bytes, t_ns: int,
                   publish_time_ns: int | None = None) -> None:
