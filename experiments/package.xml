@@ -15,6 +15,7 @@
   <exec_depend>force_admittance</exec_depend>
   <exec_depend>fr5_bridge</exec_depend>
   <exec_depend>fr5_emulator</exec_depend>
+  <exec_depend>rus_bag</exec_depend>
   <exec_depend>rus_common</exec_depend>
   <exec_depend>rus_interfaces</exec_depend>
   <exec_depend>safety_supervisor</exec_depend>

@@ -19,12 +19,14 @@ EDGE = {
     'rus_common.qos': 'rclpy QoS profiles by data class',
     'rus_common.node_main': "the nodes' main()",
     'rus_common.images': 'builds sensor_msgs/Image',
+    'rus_common.messages': 'builds geometry_msgs stamped messages',
     'rus_bag.writer': 'serializes rclpy messages and records their QoS',
     'rus_bag.qos_meta': 'rclpy QoS profiles to and from rosbag2 metadata',
     'safety_supervisor.ramp_demo': 'a demo publisher node',
     'experiments.live': 'drives the live graph over DDS',
     'experiments.force_bench': 'via experiments.live',
     'experiments.console': 'a console node',
+    'experiments.episode_bag': "writes a lockstep episode as the live graph's messages",
     'experiments.monitor_console': 'a console node (the main job'"'"'s verdict)',
 }
 

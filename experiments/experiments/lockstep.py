@@ -24,7 +24,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -47,6 +47,9 @@ from us_perception.geometry import ScanConverter
 from us_perception.params import PerceptionParams
 from us_perception.pipeline import PerceptionPipeline
 from us_perception.segmenters import make_segmenter
+
+if TYPE_CHECKING:
+    from experiments.episode_bag import EpisodeBag
 
 NS = 1_000_000_000
 Twist = tuple[float, float, float, float, float, float]
@@ -132,8 +135,11 @@ class LockstepRig:
     tool-frame F/T without the payload's weight (``fr5_bridge.payload``, the bridge's
     ``payload_*`` parameters; off when the mass is 0)."""
 
-    def __init__(self, params: RigParams, config: RigConfig = RigConfig()) -> None:
+    def __init__(self, params: RigParams, config: RigConfig = RigConfig(),
+                 bag: EpisodeBag | None = None) -> None:
         self.params, self.config = params, config
+        self.bag = bag
+        """Where the episode is written as the live graph's topics (experiments.episode_bag)."""
         self.world = World(config.world)
         b = params.bridge
         self.controller = Fr5Controller(self.world, state_period_ms=b.state_period_ms)
@@ -211,12 +217,17 @@ class LockstepRig:
                     on_frame(self, feats)
             while self._pending and self._pending[0][0] <= t:
                 _, stamp, feats = self._pending.pop(0)
+                if self.bag is not None:
+                    self.bag.on_features(stamp, t, feats)
                 if commander is not None:
                     commander.on_features(feats, stamp)     # stamped with the frame's time
             if t >= next_control:
                 next_control += control_ns
                 if commander is not None:
-                    self.supervisor.on_dimc(commander.step(t), t)
+                    twist = commander.step(t)
+                    self.supervisor.on_dimc(twist, t)
+                    if self.bag is not None:
+                        self.bag.on_command(t, twist, getattr(commander, 'last_output', None))
             self.controller.tick(t)
             self.world.step(DT_S)
             self.t_ns += step_ns
@@ -237,6 +248,10 @@ class LockstepRig:
             commander.on_pose(pose, t)
             commander.on_force(norm, t)
         sup = self.supervisor.step(t)
+        if self.bag is not None:
+            self.bag.on_state(t, ft, snap.tcp_pose, out, sup, self.supervisor)
+            if self.bag.wants_truth(t):
+                self.bag.on_truth(t, self.world.truth())
         tr = self.trace
         if not tr.level or tr.level[-1] != int(sup.level):
             tr.level_changes.append((t, int(sup.level), sup.reason))
@@ -261,6 +276,8 @@ class LockstepRig:
             scene = self.world.us_scene()
         frame = self.synth.render(scene, self.frames)
         self.frames += 1
+        if self.bag is not None:
+            self.bag.on_frame(t, frame.polar)
         result = self.perception.process(np.ascontiguousarray(frame.polar.T))
         f = result.features
         if self.config.perception == 'exact' and f.gate_reason != 'no_coupling':
@@ -285,6 +302,7 @@ class DimcCommander:
         self._frame = Frame
         self.dimc = dimc
         self.statuses: list[tuple[int, object]] = []
+        self.last_output = None
 
     def on_pose(self, pose: Pose, t_ns: int) -> None:
         self.dimc.on_pose(pose, t_ns)
@@ -299,6 +317,7 @@ class DimcCommander:
     def step(self, t_ns: int) -> Twist:
         out = self.dimc.step(t_ns)
         self.statuses.append((t_ns, out.status))
+        self.last_output = out
         return out.twist
 
 

@@ -109,16 +109,8 @@ class PhantomSimNode(Node):
             raise RuntimeError('world thread failed') from self.runner.error
         with self.controller.lock:
             t = self.world.truth()
-        msg = SimTruth(sim_time_ns=t['t_ns'], contact_force_n=t['contact_force_n'],
-                       contact_fz_world_n=t['contact_fz_world_n'],
-                       surface_z_m=t['surface_z_m'], surface_lift_m=t['surface_lift_m'],
-                       indentation_m=t['indentation_m'],
-                       syringe_volume_ml=t['syringe_volume_ml'], tcp_x_m=t['tcp_x_m'],
-                       tcp_y_m=t['tcp_y_m'], tcp_z_m=t['tcp_z_m'],
-                       real_time_factor=self.runner.real_time_factor())
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = 'world'
-        self._truth_pub.publish(msg)
+        self._truth_pub.publish(truth_message(t, self.runner.real_time_factor(),
+                                              self.get_clock().now().to_msg()))
 
     def _publish_frame(self) -> None:
         with self.controller.lock:
@@ -133,6 +125,21 @@ class PhantomSimNode(Node):
         self.runner.stop()
         self.emulator.stop()
         super().destroy_node()
+
+
+def truth_message(truth: dict, real_time_factor: float, stamp) -> SimTruth:
+    """``sim/truth`` from ``World.truth()`` (scoring only; no controller subscribes)."""
+    t = truth
+    msg = SimTruth(sim_time_ns=t['t_ns'], contact_force_n=t['contact_force_n'],
+                   contact_fz_world_n=t['contact_fz_world_n'],
+                   surface_z_m=t['surface_z_m'], surface_lift_m=t['surface_lift_m'],
+                   indentation_m=t['indentation_m'],
+                   syringe_volume_ml=t['syringe_volume_ml'], tcp_x_m=t['tcp_x_m'],
+                   tcp_y_m=t['tcp_y_m'], tcp_z_m=t['tcp_z_m'],
+                   real_time_factor=float(real_time_factor))
+    msg.header.stamp = stamp
+    msg.header.frame_id = 'world'
+    return msg
 
 
 main = main_for('phantom_sim', PhantomSimNode)
