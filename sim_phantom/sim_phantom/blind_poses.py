@@ -245,3 +245,86 @@ def best_view(T_contact: np.ndarray, template: UsScene, synth, *,
             if area > best.area:
                 best = BestView(axis, float(a), area)
     return best
+
+
+# -- poses drawn from a seed (the blind test's seven, written down before any run) ----------------
+
+HOME_DEG = (0.0, -90.0, 90.0, -90.0, -90.0, 0.0)
+DRAW_RANGES = {'x_mm': (-22.0, 22.0), 'y_abs_mm': (24.0, 45.0), 'rx_deg': (-18.0, 18.0),
+               'ry_deg': (-8.0, 8.0)}
+"""Where drawn poses come from: the span of the shipped eight (the elevation offset's sign is
+drawn too). A draw is kept only if it passes :func:`vet`."""
+
+
+def vet(pose: BlindPose, template: UsScene, tool_T_flange: np.ndarray, synth) -> str:
+    """'' when ``pose`` is a valid blind start pose on the phantom of ``template`` (the World's
+    scene at rest), else why not: reachable (FR5 IK within the joint limits), the face over the
+    gel block at the start and at contact, imaging tissue but no lumen at contact, also with the
+    lumen radii 8 % larger, and findable within DIMC's widest search (:func:`best_view` >=
+    ``FINDABLE_AREA``, the face still over the block)."""
+    from fr5_emulator.kinematics import Fr5Kinematics, within_limits
+    start = start_T_world(pose, template.lumen_centre_m, template.surface_z_m)
+    q = Fr5Kinematics(tool_T_flange).ik(start, HOME_DEG)
+    if q is None or not within_limits(q):
+        return 'not reachable within the joint limits'
+    contact = seat_on_surface(start, template.surface_z_m)
+    box = template.tissue_box_m
+    if box is not None and not (face_over_block(start, box, synth.probe)
+                                and face_over_block(contact, box, synth.probe)):
+        return 'the probe face is not over the gel block'
+    mask, coupling, coupled = synth.truth(contact_scene(template, contact))
+    if not coupled or coupling <= 0.9:
+        return 'not imaging tissue at contact'
+    if mask.sum() > 0:
+        return 'the lumen is in view at contact'
+    larger = UsScene(probe_T_world=contact, surface_z_m=template.surface_z_m,
+                     lumen_centre_m=template.lumen_centre_m,
+                     lumen_radii_m=np.asarray(template.lumen_radii_m) * 1.08,
+                     contact_force_n=CONTACT_FORCE_N, t_ns=template.t_ns,
+                     tissue_box_m=template.tissue_box_m)
+    if synth.truth(larger)[0].sum() > 0:
+        return 'the lumen is within the 8 % margin of the view at contact'
+    if best_view(contact, template, synth).area < FINDABLE_AREA:
+        return 'not findable within the search range'
+    return ''
+
+
+def draw(seed: int, n: int, template: UsScene, tool_T_flange: np.ndarray, synth, *,
+         max_tries: int = 500) -> tuple[BlindPose, ...]:
+    """``n`` blind start poses drawn from ``seed`` (uniform over :data:`DRAW_RANGES`, each
+    passing :func:`vet`), named ``s<seed>p<k>``. Deterministic in the seed; ValueError if
+    ``max_tries`` draws did not give ``n``."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f'draw: seed must be an integer >= 0, got {seed!r}')
+    rng = np.random.default_rng([int(seed), 0x626C696E64])     # 'blind'
+    out: list[BlindPose] = []
+    r = DRAW_RANGES
+    for _ in range(max_tries):
+        if len(out) == n:
+            break
+        sign = 1.0 if rng.random() < 0.5 else -1.0
+        pose = BlindPose(f's{seed}p{len(out) + 1}',
+                         x_mm=round(float(rng.uniform(*r['x_mm'])), 1),
+                         y_mm=round(sign * float(rng.uniform(*r['y_abs_mm'])), 1),
+                         rx_deg=round(float(rng.uniform(*r['rx_deg'])), 1),
+                         ry_deg=round(float(rng.uniform(*r['ry_deg'])), 1))
+        if not vet(pose, template, tool_T_flange, synth):
+            out.append(pose)
+    if len(out) < n:
+        raise ValueError(f'draw: only {len(out)} of {n} poses passed the checks in '
+                         f'{max_tries} draws (seed {seed})')
+    return tuple(out)
+
+
+def to_dict(pose: BlindPose) -> dict:
+    return {'name': pose.name, 'x_mm': pose.x_mm, 'y_mm': pose.y_mm, 'rx_deg': pose.rx_deg,
+            'ry_deg': pose.ry_deg, 'rz_deg': pose.rz_deg, 'height_mm': pose.height_mm}
+
+
+def from_dict(d: dict) -> BlindPose:
+    try:
+        return BlindPose(str(d['name']), float(d['x_mm']), float(d['y_mm']),
+                         float(d['rx_deg']), float(d['ry_deg']), float(d.get('rz_deg', 0.0)),
+                         float(d.get('height_mm', 5.0)))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f'blind pose {d!r}: {exc}') from None

@@ -155,3 +155,27 @@ def test_start_pose_needs_the_bladder_phantom_and_a_reachable_pose():
     home = World(WorldConfig(scene='bladder_phantom', ft_noise=QUIET))
     np.testing.assert_allclose(home.joint_positions_deg(), [0.0, -90.0, 90.0, -90.0, -90.0, 0.0],
                                atol=1e-5)
+
+
+def test_vet_accepts_the_shipped_poses_and_names_what_is_wrong(phantom, synth):
+    scene, tool = phantom
+    assert [bp.vet(p, scene, tool, synth) for p in bp.POSES] == [''] * len(bp.POSES)
+    above = bp.BlindPose('above', 0.0, 0.0, 0.0, 0.0)
+    assert bp.vet(above, scene, tool, synth) == 'the lumen is in view at contact'
+    off_block = bp.BlindPose('off', 0.0, 80.0, 0.0, 0.0)
+    assert 'gel block' in bp.vet(off_block, scene, tool, synth)
+
+
+def test_drawn_poses_are_deterministic_in_the_seed_and_all_pass(phantom, synth):
+    scene, tool = phantom
+    a = bp.draw(3, 4, scene, tool, synth)
+    assert a == bp.draw(3, 4, scene, tool, synth)
+    assert a != bp.draw(4, 4, scene, tool, synth)
+    assert [p.name for p in a] == ['s3p1', 's3p2', 's3p3', 's3p4']
+    for p in a:
+        assert bp.vet(p, scene, tool, synth) == ''
+        assert bp.from_dict(bp.to_dict(p)) == p
+    with pytest.raises(ValueError, match='seed'):
+        bp.draw(-1, 1, scene, tool, synth)
+    with pytest.raises(ValueError, match='x_mm'):
+        bp.from_dict({'name': 'p', 'y_mm': 1, 'rx_deg': 0, 'ry_deg': 0})
