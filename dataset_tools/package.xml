@@ -9,6 +9,7 @@
   <maintainer email="maintainers@rus-stack.invalid">RUS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>dimc_controller</exec_depend>
   <exec_depend>rus_bag</exec_depend>
   <exec_depend>sonologger_driver</exec_depend>
   <exec_depend>us_perception</exec_depend>
@@ -19,8 +20,11 @@
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
+  <test_depend>geometry_msgs</test_depend>
   <test_depend>rclpy</test_depend>
+  <test_depend>rus_interfaces</test_depend>
   <test_depend>sensor_msgs</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -5,22 +5,30 @@
     rus_dataset latency CORPUS_DIR [--workers 2]          # stage 1 only: the pooled latency
     rus_dataset segment BAG_DIR --mount CORPUS/mount.yaml # stills, moves and chunk labels
     rus_dataset stats CHUNKS_CSV                          # Fig. 2g statistics from chunks.csv
+    rus_dataset score EPISODE [--start-s S | --start-ns NS] [--duration-s D] [--json]
+                                                          # one control episode (episode.py)
 
-Exit codes: 0 done; 1 the corpus gave no statistics (too few target-present chunks);
-2 bad arguments or an unusable corpus (no sessions/, bad mount.yaml).
+Exit codes: 0 done (for score: the episode was scored, whether it succeeded or not); 1 the
+corpus gave no statistics (too few target-present chunks); 2 bad arguments or an unusable
+corpus or episode (no sessions/, bad mount.yaml, no bag, a malformed CSV, no features).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
+
+if TYPE_CHECKING:
+    from dataset_tools.episode import EpisodeScore
 
 
 def _config(args: argparse.Namespace):
@@ -111,6 +119,53 @@ def _stats(args: argparse.Namespace) -> int:
     return 0
 
 
+def _score_lines(path: Path, sc: EpisodeScore) -> list[str]:
+    out = [f'{path} ({sc.source}): start of control {sc.start_offset_s:.3f} s after the first '
+           f'message (from {sc.start_from}), {sc.duration_s:.1f} s, {sc.frames} frames']
+    if sc.bag_truncated or sc.bag_error:
+        out.append(f'bag {"truncated" if sc.bag_truncated else "read"}: {sc.bag_messages} '
+                   f'messages read; {sc.bag_error}')
+    if sc.success:
+        out.append(f'view: task-relevant at {sc.time_to_first_view_s:.2f} s, held '
+                   f'{sc.held_s:.1f} s ({sc.held_fraction_after_first_view:.0%} of the time '
+                   'after the first view)')
+    else:
+        out.append('view: never task-relevant')
+    if sc.force_mean_n is not None:
+        out.append(f'force ({sc.force_source}) in contact from {sc.contact_at_s:.2f} s: mean '
+                   f'{sc.force_mean_n:.2f} N, SD {sc.force_sd_n:.2f} N, peak '
+                   f'{sc.force_peak_n:.2f} N at {sc.force_peak_at_s:.2f} s')
+    if sc.time_above_4_5_n_s is not None:
+        out.append(f'force >= 4.5 N {sc.time_above_4_5_n_s:.2f} s, >= 5 N '
+                   f'{sc.time_above_5_n_s:.2f} s; {sc.force_gaps} gaps '
+                   f'({sc.force_unknown_s:.2f} s unknown)')
+    else:
+        out.append('force: no samples')
+    if sc.source != 'csv':             # the CSV format carries no supervisor state
+        ev = ', '.join(f'{k} {v}' for k, v in sc.supervisor_events.items()) or 'none'
+        why = ', '.join(f'{k} {v}' for k, v in sc.supervisor_reasons.items())
+        out.append(f'supervisor events: {ev}{f" ({why})" if why else ""}; forced retreats '
+                   f'{sc.forced_retreats}')
+    if sc.dimc_mode_end is not None:
+        out.append(f'dimc: {sc.dimc_mode_end} at the end, {sc.find_to_hold} Find -> Hold')
+    return out
+
+
+def _score(args: argparse.Namespace) -> int:
+    from dataset_tools.episode import EpisodeError, score_file
+    try:
+        sc = score_file(args.episode, start_s=args.start_s, start_ns=args.start_ns,
+                        duration_s=args.duration_s)
+    except EpisodeError as exc:
+        print(f'rus_dataset score: {exc}', file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(sc.as_dict(), indent=2))
+    else:
+        print('\n'.join(_score_lines(args.episode, sc)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='rus_dataset', description=__doc__.split('\n')[0])
     sub = p.add_subparsers(dest='command', required=True)
@@ -140,6 +195,17 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser('stats', help='Fig. 2g statistics from a chunks.csv')
     st.add_argument('chunks', type=Path)
     st.set_defaults(fn=_stats)
+    sc = sub.add_parser('score', help='score one control episode (bag or features CSV)')
+    sc.add_argument('episode', type=Path, help='bag directory, .mcap file or features .csv')
+    start = sc.add_mutually_exclusive_group()
+    start.add_argument('--start-s', type=float, default=None,
+                       help="start of control, seconds after the episode's first message")
+    start.add_argument('--start-ns', type=int, default=None,
+                       help='start of control, absolute ns on the episode clock')
+    sc.add_argument('--duration-s', type=float, default=None,
+                    help='score at most this long after the start of control')
+    sc.add_argument('--json', action='store_true', help='print the score as JSON')
+    sc.set_defaults(fn=_score)
     return p
 
 
