@@ -250,6 +250,16 @@ class BagWriter:
             data = zero_padding(data, type(msg))
         self._add(ch, data, t_ns, publish_time_ns)
 
+    def add_metadata(self, items: dict[str, Any]) -> None:
+        """More key/value metadata, known only once recording started (the lockstep runner's
+        start of control): the whole updated set is written as another ``rus_bag`` metadata
+        record now; readers take the last record of a name (:attr:`rus_bag.BagReader.metadata`;
+        a bag cut before it keeps the earlier set)."""
+        self._check_open()
+        self.user_metadata.update({str(k): _stringify(v) for k, v in items.items()})
+        self._emit_metadata(USER_METADATA, dict(self.user_metadata))
+        self._yaml_dirty = True
+
     def write_raw(self, topic: str, msgtype: str, data: bytes, t_ns: int,
                   publish_time_ns: int | None = None) -> None:
         """Store already-serialized CDR ``data`` of type ``msgtype`` on ``topic``."""

@@ -146,6 +146,18 @@ def test_metadata_and_info(tmp_path, capsys) -> None:
     assert '/us/features' in out and 'std_msgs/msg/String' in out and 'Duration:     2.000' in out
 
 
+def test_metadata_added_while_recording_is_merged_over_the_first(tmp_path) -> None:
+    with BagWriter(tmp_path / 'm', metadata={'seed': 3, 'control_start_ns': 0}) as w:
+        w.write('a', String(data='x'), T0)
+        w.add_metadata({'control_start_ns': T0 + 5})
+        w.write('a', String(data='y'), T0 + 10)
+    assert BagReader(tmp_path / 'm').metadata == {'seed': '3', 'control_start_ns': str(T0 + 5)}
+    doc = yaml.safe_load((tmp_path / 'm' / 'metadata.yaml').read_text())
+    assert doc['rosbag2_bagfile_information']['custom_data']['control_start_ns'] == str(T0 + 5)
+    with pytest.raises(BagError):
+        w.add_metadata({'late': 1})
+
+
 def test_single_mcap_file_mode_and_reading_the_file_directly(tmp_path) -> None:
     with BagWriter(tmp_path / 'plain.mcap') as w:
         w.write('t', String(data='z'), 5)
