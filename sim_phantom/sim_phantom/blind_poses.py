@@ -328,3 +328,24 @@ def from_dict(d: dict) -> BlindPose:
                          float(d.get('height_mm', 5.0)))
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f'blind pose {d!r}: {exc}') from None
+
+
+def parse(text: str) -> BlindPose:
+    """A pose from text: a shipped name (``pose3``) or ``NAME:x_mm,y_mm,rx_deg,ry_deg[,rz_deg]``
+    (a drawn pose, as the blind test's poses file gives it; see :func:`spec`)."""
+    name, sep, values = text.strip().partition(':')
+    if not sep:
+        return get(name)
+    try:
+        v = [float(x) for x in values.split(',')]
+    except ValueError:
+        raise ValueError(f'blind pose {text!r}: values must be numbers') from None
+    if len(v) not in (4, 5) or not name:
+        raise ValueError(f'blind pose {text!r}: NAME:x_mm,y_mm,rx_deg,ry_deg[,rz_deg]')
+    return BlindPose(name, *v)
+
+
+def spec(pose: BlindPose) -> str:
+    """The text :func:`parse` reads back as ``pose`` (the start height is the default)."""
+    return (f'{pose.name}:{pose.x_mm:g},{pose.y_mm:g},{pose.rx_deg:g},{pose.ry_deg:g},'
+            f'{pose.rz_deg:g}')

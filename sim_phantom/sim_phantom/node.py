@@ -64,7 +64,7 @@ class PhantomSimNode(Node):
         p = self.params = declare(self, PhantomSimParams)
         self.world = World(WorldConfig(
             scene=p.scene, seed=p.seed, syringe=resolve_schedule(p.syringe_schedule),
-            start_pose=blind_poses.get(p.start_pose) if p.start_pose else None))
+            start_pose=blind_poses.parse(p.start_pose) if p.start_pose else None))
         self.controller = Fr5Controller(self.world, state_period_ms=p.state_period_ms)
         self.emulator = Fr5Emulator(self.controller, self.world, host=p.host,
                                     rpc_port=p.rpc_port, state_port=p.state_port,

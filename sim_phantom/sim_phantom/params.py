@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rus_common.schema import ParameterValueError, param, validate
-from sim_phantom.blind_poses import BY_NAME
+from sim_phantom.blind_poses import parse
 from sim_phantom.world import SCENES
 
 
@@ -18,7 +18,8 @@ class PhantomSimParams:
     syringe_schedule: str = param('', 'Syringe schedule YAML (scenario data); empty: none',
                                   read_only=True)
     start_pose: str = param('', 'Blind start pose of the arm (sim_phantom.blind_poses: pose1 .. '
-                            'pose8; bladder_phantom only); empty: the home keyframe',
+                            'pose8, or NAME:x_mm,y_mm,rx_deg,ry_deg[,rz_deg] for a drawn one; '
+                            'bladder_phantom only); empty: the home keyframe',
                             read_only=True)
     host: str = param('127.0.0.1', 'Address the FR5 emulator binds (loopback unless told)',
                       read_only=True)
@@ -39,9 +40,11 @@ class PhantomSimParams:
         if self.scene not in SCENES:
             raise ParameterValueError('scene', f'unknown scene {self.scene!r} '
                                       f'(known: {", ".join(sorted(SCENES))})')
-        if self.start_pose and self.start_pose not in BY_NAME:
-            raise ParameterValueError('start_pose', f'unknown blind pose {self.start_pose!r} '
-                                      f'(known: {", ".join(BY_NAME)})')
+        if self.start_pose:
+            try:
+                parse(self.start_pose)
+            except ValueError as exc:
+                raise ParameterValueError('start_pose', str(exc)) from None
         if self.start_pose and self.scene != 'bladder_phantom':
             raise ParameterValueError('start_pose', f'blind poses are on the bladder phantom, '
                                       f'not scene {self.scene!r}')

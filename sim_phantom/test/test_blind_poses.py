@@ -179,3 +179,12 @@ def test_drawn_poses_are_deterministic_in_the_seed_and_all_pass(phantom, synth):
         bp.draw(-1, 1, scene, tool, synth)
     with pytest.raises(ValueError, match='x_mm'):
         bp.from_dict({'name': 'p', 'y_mm': 1, 'rx_deg': 0, 'ry_deg': 0})
+
+
+def test_a_pose_parses_from_its_name_or_its_values():
+    assert bp.parse('pose3') is bp.get('pose3')
+    p = bp.BlindPose('s1p2', -3.2, 34.2, 0.9, -3.9)
+    assert bp.parse(bp.spec(p)) == p
+    for bad in ('pose9', 's:1,2,3', 's:1,2,x,4', ':1,2,3,4'):
+        with pytest.raises(ValueError):
+            bp.parse(bad)
