@@ -11,6 +11,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>dataset_tools</exec_depend>
   <exec_depend>dimc_controller</exec_depend>
   <exec_depend>force_admittance</exec_depend>
   <exec_depend>fr5_bridge</exec_depend>

@@ -21,6 +21,8 @@ what the controllers saw, for scoring only; no commander reads it.
 
 from __future__ import annotations
 
+import time
+from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -161,6 +163,12 @@ class LockstepRig:
         self._pending: list[tuple[int, Features]] = []
         self._state_ns = b.state_period_ms * 1_000_000
         self._servo_started = False
+        self._schedule: list[int] | None = None
+        self.stage_s: dict[str, float] = defaultdict(float)
+        """Wall seconds per stage of the loop (physics, state, servo, synth, perception,
+        commander, bag), for the runner's profile."""
+        self.last_sector: np.ndarray | None = None
+        """The newest frame's scan-converted image (uint8), as us_perception publishes it."""
         self._activate()
 
     def _dispatch(self, method: str, params) -> object:
@@ -194,16 +202,21 @@ class LockstepRig:
 
     def run(self, duration_s: float, commander: Commander | None = None,
             on_frame: Callable[[LockstepRig, Features], None] | None = None) -> Trace:
-        """Step the loop for ``duration_s`` of simulated time."""
+        """Step the loop for ``duration_s`` of simulated time. Runs resume where the last one
+        stopped: the frame, control and state schedules carry over, so two runs of 1 s are one
+        run of 2 s (with the same commander)."""
         cfg = self.config
         end = self.t_ns + int(round(duration_s * NS))
         frame_ns = int(round(cfg.frame_period_s * NS))
         control_ns = int(round(cfg.control_period_s * NS))
         latency_ns = int(round(cfg.features_latency_s * NS))
-        next_frame = self.t_ns
-        next_control = self.t_ns + int(round(cfg.control_phase_s * NS))
-        next_state = self.t_ns
+        if self._schedule is None:
+            self._schedule = [self.t_ns, self.t_ns + int(round(cfg.control_phase_s * NS)),
+                              self.t_ns]
+        next_frame, next_control, next_state = self._schedule
         step_ns = int(DT_S * NS)
+        stage = self.stage_s
+        clock = time.perf_counter
         while self.t_ns < end:
             t = self.t_ns
             if t >= next_state:
@@ -215,6 +228,7 @@ class LockstepRig:
                 self._pending.append((t + latency_ns, t, feats))
                 if on_frame is not None:
                     on_frame(self, feats)
+            c0 = clock()
             while self._pending and self._pending[0][0] <= t:
                 _, stamp, feats = self._pending.pop(0)
                 if self.bag is not None:
@@ -228,12 +242,17 @@ class LockstepRig:
                     self.supervisor.on_dimc(twist, t)
                     if self.bag is not None:
                         self.bag.on_command(t, twist, getattr(commander, 'last_output', None))
+            c1 = clock()
             self.controller.tick(t)
             self.world.step(DT_S)
             self.t_ns += step_ns
+            stage['commander'] += c1 - c0
+            stage['physics'] += clock() - c1
+        self._schedule = [next_frame, next_control, next_state]
         return self.trace
 
     def _state_period(self, t: int, commander: Commander | None) -> None:
+        c0 = time.perf_counter()
         snap = self.controller.snapshot()
         pose = pose_of(snap.tcp_pose)
         ft = tuple(float(v) for v in snap.ft_data)
@@ -248,10 +267,12 @@ class LockstepRig:
             commander.on_pose(pose, t)
             commander.on_force(norm, t)
         sup = self.supervisor.step(t)
+        c1 = time.perf_counter()
         if self.bag is not None:
             self.bag.on_state(t, ft, snap.tcp_pose, out, sup, self.supervisor)
             if self.bag.wants_truth(t):
                 self.bag.on_truth(t, self.world.truth())
+        c2 = time.perf_counter()
         tr = self.trace
         if not tr.level or tr.level[-1] != int(sup.level):
             tr.level_changes.append((t, int(sup.level), sup.reason))
@@ -259,7 +280,12 @@ class LockstepRig:
         tr.force_n.append(norm)
         tr.true_force_n.append(float(np.linalg.norm(self.world.contact_force_world())))
         tr.level.append(int(sup.level))
+        c3 = time.perf_counter()
         self._servo(sup.twist)
+        stage = self.stage_s
+        stage['state'] += (c1 - c0) + (c3 - c2)
+        stage['bag'] += c2 - c1
+        stage['servo'] += time.perf_counter() - c3
 
     def _servo(self, twist: Twist) -> None:
         b = self.params.bridge
@@ -272,13 +298,21 @@ class LockstepRig:
         self._dispatch('ServoCart', servo_cart_params(inc, b.cmd_period_s))
 
     def _frame(self, t: int) -> Features:
+        c0 = time.perf_counter()
         with self.controller.lock:
             scene = self.world.us_scene()
         frame = self.synth.render(scene, self.frames)
         self.frames += 1
+        c1 = time.perf_counter()
         if self.bag is not None:
             self.bag.on_frame(t, frame.polar)
+        c2 = time.perf_counter()
         result = self.perception.process(np.ascontiguousarray(frame.polar.T))
+        self.last_sector = result.sector
+        stage = self.stage_s
+        stage['synth'] += c1 - c0
+        stage['bag'] += c2 - c1
+        stage['perception'] += time.perf_counter() - c2
         f = result.features
         if self.config.perception == 'exact' and f.gate_reason != 'no_coupling':
             exact = self.perception.converter.convert_mask(np.ascontiguousarray(frame.mask.T))

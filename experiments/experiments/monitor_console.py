@@ -29,7 +29,7 @@ from pathlib import Path
 from rclpy.node import Node
 from rclpy.time import Time
 
-from experiments.monitoring import LEVEL_NAMES, Monitor, verdict
+from experiments.monitoring import LEVEL_NAMES, START_AT, Monitor, verdict
 from rus_common import qos
 from rus_common.node_main import main_for
 from rus_common.params import declare
@@ -69,6 +69,9 @@ class MonitorParams:
     min_held_fraction: float = param(0.8, 'Pass: held this fraction of the time after the '
                                      'first task-relevant view', minimum=0.0, maximum=1.0)
     summary_path: str = param('', 'Write the summary here as JSON ("" = do not)')
+    start_at: str = param('features', "The run's start: 'features' (the first frame) or "
+                          "'contact' (the first |F| >= 1 N, the blind test's episodes)",
+                          choices=START_AT)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -79,7 +82,7 @@ class MonitorConsole(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('monitor_console', **kwargs)
         self.params = declare(self, MonitorParams)
-        self.monitor = Monitor()
+        self.monitor = Monitor(start_at=self.params.start_at)
         self.dimc: DimcState | None = None
         self.features: ImageFeatures | None = None
         self.safety: SafetyState | None = None
@@ -103,6 +106,7 @@ class MonitorConsole(Node):
 
     def _on_dimc(self, msg: DimcState) -> None:
         self.dimc = msg
+        self.monitor.on_dimc(Time.from_msg(msg.header.stamp).nanoseconds, msg.mode)
 
     def _on_features(self, msg: ImageFeatures) -> None:
         self.features = msg
@@ -146,7 +150,8 @@ class MonitorConsole(Node):
         self.get_logger().info('  '.join(parts))
         if m.start_ns is None:
             if (now - self._t0) * 1e-9 > self.params.startup_timeout_s:
-                self.get_logger().error('no us/features: the stack did not come up')
+                self.get_logger().error('no us/features: the stack did not come up'
+                                        if not m.feature_ns else 'no contact was made')
                 raise SystemExit(1)
             return
         self._experiment(now, t)
