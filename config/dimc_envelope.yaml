@@ -5,7 +5,11 @@ dimc_envelope:
   rate_hz: 10.0                # control tick = dimc/cmd_twist rate (paper: 10 Hz)
   find_range_deg: 12.0         # first sweep, centring rotation: +-12 deg
   find_range_mm: 25.0          # first sweep, centring translation: +-25 mm
-  off_axis_range_scale: 0.5    # the other axes sweep half the range
+  off_axis_range_scale: 1.0    # (ours; the authors sweep the other axes over half the range)
+                               #   the phantom's lumen lies 33-45 mm along probe y from every
+                               #   blind pose (sim_phantom/blind_poses.py): at half range the
+                               #   y sweep (12.5 mm, x1.6 a pass) reaches it only in pass 4,
+                               #   ~100 s in; at the full range in pass 2 (40 mm), ~35-50 s in
   widen_factor: 1.6            # after a pass without a view
   max_range_deg: 30.0
   max_range_mm: 60.0
