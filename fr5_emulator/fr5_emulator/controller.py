@@ -324,9 +324,9 @@ class Fr5Controller:
             if dt_s > 0.0:
                 self._qdd = (qd - self._prev_qd) / dt_s
             self._prev_qd = qd
-            err = np.max(np.abs(self._measured() - self._target))
+            err = np.abs(self._measured() - self._target).max()
             settled = err < self.IN_POSITION_TOL_DEG or (
-                np.max(np.abs(qd)) < self.SETTLED_SPEED_DEG_S and self._seg_ended_ns is not None
+                np.abs(qd).max() < self.SETTLED_SPEED_DEG_S and self._seg_ended_ns is not None
                 and t_ns - self._seg_ended_ns > 20_000_000)
             if self._seg is not None:
                 self._seg_ended_ns = None

@@ -144,9 +144,13 @@ class World:
         self._drift_sd = np.array([n.drift_force_n_per_sqrt_s] * 3
                                   + [n.drift_torque_nm_per_sqrt_s] * 3) * math.sqrt(DT_S)
         self.t_ns = 0
+        # Per-step constants (the step runs 1000 times a simulated second).
+        self._ctrl_lo = m.actuator_ctrlrange[:6, 0].copy()
+        self._ctrl_hi = m.actuator_ctrlrange[:6, 1].copy()
+        self._decay = math.exp(-DT_S / self.mech.maxwell_tau_s)
+        self._lumen_ml = self.syringe.volume_ml(0)
         if self._lumen_geom >= 0:    # the lumen's size from the start, not only after a step
-            m.geom_size[self._lumen_geom] = lumen_radii_m(self.syringe.volume_ml(0),
-                                                          self.mech.lumen_aspect)
+            m.geom_size[self._lumen_geom] = lumen_radii_m(self._lumen_ml, self.mech.lumen_aspect)
         mujoco.mj_forward(m, self.data)
         if self.config.start_pose is not None:
             self._go_to_start(self.config.start_pose)
@@ -201,10 +205,10 @@ class World:
 
     def set_joint_targets_deg(self, q_deg: np.ndarray) -> None:
         q = np.radians(np.asarray(q_deg, dtype=float))
-        if q.shape != (6,) or not np.all(np.isfinite(q)):
+        # (a sum is finite only if every term is)
+        if q.shape != (6,) or not math.isfinite(q.sum()):
             raise WorldError(f'joint targets must be 6 finite values, got {q_deg!r}')
-        lo, hi = self.model.actuator_ctrlrange[:6].T
-        self.data.ctrl[:6] = np.clip(q, lo, hi)
+        self.data.ctrl[:6] = np.minimum(np.maximum(q, self._ctrl_lo), self._ctrl_hi)
 
     def ft_raw(self) -> np.ndarray:
         """Latest F/T sample in the sensor frame [N, N m], with bias, drift and noise."""
@@ -224,12 +228,12 @@ class World:
         m, d, mech = self.model, self.data, self.mech
         volume = self.syringe.volume_ml(self.t_ns)
         lift = mech.lift_m_per_ml * (volume - mech.reference_ml)
-        if self._lumen_geom >= 0:
+        if self._lumen_geom >= 0 and volume != self._lumen_ml:
             m.geom_size[self._lumen_geom] = lumen_radii_m(volume, mech.lumen_aspect)
+            self._lumen_ml = volume
         m.qpos_spring[self._ph_q] = lift
         compression = lift - d.qpos[self._ph_q]
-        decay = math.exp(-DT_S / mech.maxwell_tau_s)
-        self._maxwell_n = (self._maxwell_n * decay
+        self._maxwell_n = (self._maxwell_n * self._decay
                            + mech.maxwell_k_n_per_m * (compression - self._compression_m))
         self._compression_m = compression
         d.qfrc_applied[self._ph_dof] = self._maxwell_n
