@@ -150,6 +150,38 @@ def _align(offset: int, size: int, pads: list) -> int:
     return offset
 
 
+_LAYOUTS: dict[tuple, tuple[tuple[tuple[int, int], ...], int]] = {}
+_COUNT_AT: dict[type, int | None] = {}
+
+
+def _count_offset(cls: type, prog: list[tuple]) -> int | None:
+    """Where the count of a program's first string or sequence lies (its prefix is fixed), or
+    None if it has none."""
+    if cls not in _COUNT_AT:
+        offset, at = 4, None
+        for op in prog:
+            if op[0] == 'block':
+                offset += _block(op[1], (offset - 4) % 8)[1]
+            elif op[0] in ('string', 'sequence'):
+                at = _align(offset, 4, [])
+                break
+            else:
+                break
+        _COUNT_AT[cls] = at
+    return _COUNT_AT[cls]
+
+
+def _variable(prog: list[tuple]) -> int:
+    """How many strings and sequences a program holds (an array of structs counts as many)."""
+    n = 0
+    for op in prog:
+        if op[0] in ('string', 'sequence'):
+            n += 2 if op[0] == 'sequence' and not isinstance(op[1], int) else 1
+        elif op[0] == 'array':
+            n += 2 * _variable(op[2]) if _variable(op[2]) else 0
+    return n
+
+
 def _u32(data: memoryview, offset: int, endian: str) -> int:
     return int.from_bytes(data[offset:offset + 4], endian)
 
@@ -161,8 +193,21 @@ def zero_padding(data: bytes, cls: type) -> bytes:
     if len(data) < 4:
         raise BagError('cdr: shorter than the encapsulation header')
     endian = 'little' if data[1] & 1 else 'big'
-    pads: list[tuple[int, int]] = []
-    offset = _run(_program(cls), memoryview(data), 4, pads, endian)
+    prog = _program(cls)
+    # With at most one string or sequence, its count (at a fixed offset) fixes the layout.
+    key = None
+    if _variable(prog) <= 1:
+        at = _count_offset(cls, prog)
+        key = (cls, endian, len(data), -1 if at is None or at + 4 > len(data)
+               else _u32(memoryview(data), at, endian))
+    cached = _LAYOUTS.get(key) if key is not None else None
+    if cached is None:
+        pads: list[tuple[int, int]] = []
+        offset = _run(prog, memoryview(data), 4, pads, endian)
+        if key is not None and offset <= len(data):
+            _LAYOUTS[key] = (tuple(pads), offset)
+    else:
+        pads, offset = cached
     if offset > len(data):
         raise BagError(f'cdr: {cls.__name__} needs {offset} bytes, the data has {len(data)}')
     if not pads and len(data) == offset:

@@ -72,3 +72,17 @@ def test_a_reproducible_writer_writes_byte_identical_bags(tmp_path):
                 w.write('t/' + type(msg).__name__, msg, 1_000_000 * k)
         return (where / 'episode' / 'episode_0.mcap').read_bytes()
     assert write(tmp_path / 'a') == write(tmp_path / 'b')
+
+
+def test_equal_lengths_with_different_strings_keep_their_own_layout():
+    # 'probe' and 'fr5_base' both serialize a WrenchStamped to the same length (the string's
+    # end pads to the same 8-byte boundary): the cached layout must not be shared between them.
+    out = []
+    for frame in ('probe', 'fr5_base', 'probe', 'fr5_base'):
+        m = WrenchStamped()
+        m.header.frame_id = frame
+        m.wrench.force.x = 1.5
+        raw = serialize_message(m)
+        out.append(len(raw))
+        assert deserialize_message(zero_padding(raw, WrenchStamped), WrenchStamped) == m
+    assert len(set(out)) == 1
