@@ -11,6 +11,7 @@
 
   <exec_depend>dimc_controller</exec_depend>
   <exec_depend>rus_bag</exec_depend>
+  <exec_depend>rus_common</exec_depend>
   <exec_depend>sonologger_driver</exec_depend>
   <exec_depend>us_perception</exec_depend>
   <exec_depend>python3-imufusion-pip</exec_depend>

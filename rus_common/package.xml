@@ -4,7 +4,8 @@
   <name>rus_common</name>
   <version>0.1.0</version>
   <description>Shared node plumbing of the robotic ultrasound stack: QoS profiles by data class,
-    dataclass-backed parameter schemas, and the Jazzy node main.</description>
+    dataclass-backed parameter schemas, the Jazzy node main, and the executor that runs
+    independent jobs on a local process pool or a Dask cluster.</description>
   <maintainer email="maintainers@rus-stack.invalid">RUS stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +16,8 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- rus_common.executor, only for a cluster address (imported lazily) -->
+  <exec_depend>python3-distributed-pip</exec_depend>
 
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>

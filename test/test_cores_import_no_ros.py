@@ -96,5 +96,6 @@ def test_the_controller_cores_are_among_the_checked(results: dict[str, str]) -> 
     for core in ('safety_supervisor.supervisor', 'safety_supervisor.params',
                  'force_admittance.admittance', 'force_admittance.params', 'fr5_bridge.servo',
                  'fr5_bridge.protocol', 'us_perception.pipeline', 'sonologger_driver.protocol',
-                 'rus_common.schema', 'rus_bag', 'rus_bag.reader', 'dataset_tools.pipeline'):
+                 'rus_common.schema', 'rus_common.executor', 'rus_bag', 'rus_bag.reader',
+                 'dataset_tools.pipeline'):
         assert results.get(core) == '', (core, results.get(core))

@@ -58,6 +58,8 @@ THIRD_PARTY = {
     'mcap': ('python3-mcap-pip', 'mcap'),
     'mcap_ros2': ('python3-mcap-ros2-support-pip', 'mcap-ros2-support'),
     'rosbags': ('python3-rosbags-pip', 'rosbags'),
+    'dask': ('python3-dask-pip', 'dask'),
+    'distributed': ('python3-distributed-pip', 'distributed'),
 }
 # ROS packages are declared by their own name.
 ROS = {'rclpy', 'rcl_interfaces', 'std_srvs', 'ament_index_python', 'builtin_interfaces',

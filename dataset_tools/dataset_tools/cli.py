@@ -1,8 +1,8 @@
 """rus_dataset: the demonstration pipeline on the command line (a thin layer over the library).
 
     rus_dataset analyze CORPUS_DIR [--out results/] [--workers 2] [--backend onnx|classical]
-                        [--latency-ms MS] [--dimc PATH]
-    rus_dataset latency CORPUS_DIR [--workers 2]          # stage 1 only: the pooled latency
+                        [--latency-ms MS] [--dimc PATH] [--cluster ADDRESS] [--work-dir DIR]
+    rus_dataset latency CORPUS_DIR [--workers 2] [--cluster ADDRESS]  # stage 1: pooled latency
     rus_dataset segment BAG_DIR --mount CORPUS/mount.yaml # stills, moves and chunk labels
     rus_dataset stats CHUNKS_CSV                          # Fig. 2g statistics from chunks.csv
     rus_dataset score EPISODE [--start-s S | --start-ns NS] [--duration-s D] [--json]
@@ -35,7 +35,8 @@ def _config(args: argparse.Namespace):
     from dataset_tools.pipeline import AnalysisConfig
     return AnalysisConfig(backend=args.backend, model_path=args.model, workers=args.workers,
                           latency_ms=getattr(args, 'latency_ms', None),
-                          progress=not args.no_progress)
+                          progress=not args.no_progress, cluster=args.cluster,
+                          work_dir=str(args.work_dir.resolve()) if args.work_dir else None)
 
 
 def _analyze(args: argparse.Namespace) -> int:
@@ -59,12 +60,14 @@ def _latency(args: argparse.Namespace) -> int:
     from dataset_tools.corpus import load_mount
     from dataset_tools.latency import PooledCurve
     from dataset_tools.pipeline import _map, _stage1_task, session_refs
+    from rus_common.executor import make_executor
     config = _config(args)
     r_ps = load_mount(args.corpus)
     pooled = PooledCurve(config.latency.lags_ms)
-    with tempfile.TemporaryDirectory() as tmp:
+    with make_executor(config.cluster, config.workers) as ex, \
+            tempfile.TemporaryDirectory(prefix='rus_dataset_', dir=config.work_dir) as tmp:
         tasks = [(ref, r_ps, config, Path(tmp)) for ref in session_refs(args.corpus)]
-        for s1 in _map(_stage1_task, tasks, config.workers, 'latency', config.progress):
+        for s1 in _map(_stage1_task, tasks, ex, 'latency', config.progress):
             if s1.curve is not None and s1.report.used:
                 pooled.add(s1.curve)
                 print(f'{s1.report.session}: peak {s1.curve.peak_ms:.1f} ms '
@@ -176,6 +179,13 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument('--backend', default='onnx', help='segmenter: onnx, classical, torch')
         sp.add_argument('--model', default=None, help='segmenter model file (default: shipped)')
         sp.add_argument('--no-progress', action='store_true', help='no progress bars')
+        sp.add_argument('--cluster', default=None, metavar='ADDRESS',
+                        help="run the sessions on a Dask cluster: its scheduler's address "
+                        "(tcp://HOST:8786), or 'local' / 'dask-local:N' for one on this machine "
+                        '(default: a local process pool of --workers)')
+        sp.add_argument('--work-dir', type=Path, default=None,
+                        help='parent of the temporary per-session files (default: the temp '
+                        'directory); with a cluster of several machines, one they all see')
 
     a = sub.add_parser('analyze', help='the whole pipeline')
     common(a)
@@ -215,9 +225,10 @@ def main(argv: list[str] | None = None) -> int:
         print('--workers must be >= 1', file=sys.stderr)
         return 2
     from dataset_tools.corpus import CorpusError
+    from rus_common.executor import ExecutorError
     try:
         return args.fn(args)
-    except CorpusError as exc:
+    except (CorpusError, ExecutorError) as exc:
         print(exc, file=sys.stderr)
         return 2
 

@@ -6,6 +6,13 @@ latency curve; stills, moves and chunk labels (IMU only, so independent of the l
 session's moves, chunks and frame stamps go to a small per-session file in a work directory;
 the parent keeps only the running pooled latency curve.
 
+Both stages run through one executor (``rus_common.executor``): a local process pool of
+``workers`` by default, a Dask cluster with ``cluster``. Results come back in session order on
+every backend, so the pooled curve, the statistics and the rows of chunks.csv do not depend on
+the backend, the number of workers or which session finished first. On a cluster of several
+machines the corpus and ``work_dir`` must be on a filesystem every worker sees (stage 1 parks
+its per-session files there for stage 2, which may run on another machine).
+
 Reduction: the pooled curve's peak is the latency tau, removed once for every session.
 
 Stage 2 (per session): for each accepted move, the frames whose content time (stamp - tau) is at
@@ -28,7 +35,6 @@ from __future__ import annotations
 
 import csv
 import math
-import multiprocessing as mp
 import os
 import pickle
 import tempfile
@@ -45,6 +51,7 @@ from dataset_tools.latency import LatencyCurve, LatencyParams, PooledCurve, sess
 from dataset_tools.segmentation import SegmentParams, segment
 from dataset_tools.splits import split_of
 from dataset_tools.stats import DEFAULT_BINS, Behaviour, behaviour
+from rus_common.executor import Executor, LocalPool, make_executor, task_label
 
 
 @dataclass(frozen=True)
@@ -65,6 +72,13 @@ class AnalysisConfig:
     curves_kept: int = 40
     """Per-session latency curves kept for the figure (the first sessions in id order)."""
     progress: bool = True
+    cluster: str | None = None
+    """Where the per-session jobs run: None, the local pool of ``workers`` processes; a Dask
+    scheduler address (``tcp://HOST:8786``) or ``'local'`` / ``'dask-local:N'`` (a Dask cluster
+    on this machine); see ``rus_common.executor``."""
+    work_dir: str | None = None
+    """Parent of the run's temporary work directory (default: the system's temp directory); on a
+    multi-machine cluster, one every worker sees."""
 
     def __post_init__(self) -> None:
         if self.workers < 1:
@@ -324,31 +338,36 @@ def _stage2_task(args: tuple) -> tuple[str, tuple[list[ChunkRecord], list[MoveRe
         return ref.id, f'stage 2 failed: {exc}'
 
 
-def _map(fn: Callable, tasks: list[tuple], workers: int, desc: str,
+def _session_label(task: tuple) -> str:
+    ref = task[0] if task else None
+    return f"session '{ref.id}' ({ref.path})" if isinstance(ref, SessionRef) else task_label(task)
+
+
+def _map(fn: Callable, tasks: list[tuple], pool: Executor | int, desc: str,
          progress: bool) -> Iterator[Any]:
+    """``fn`` over ``tasks`` (each starting with its SessionRef) in task order, with a progress
+    bar. ``pool``: an executor (``rus_common.executor``; left open), or a worker count for a
+    local pool of this call only (one worker or one task: inline). A task that raises stops the
+    run with ``rus_common.executor.TaskFailed`` naming its session."""
     from tqdm import tqdm
 
+    ex = LocalPool(pool) if isinstance(pool, int) else pool
     bar = tqdm(total=len(tasks), desc=desc, unit='session', disable=not progress,
                dynamic_ncols=True)
     try:
-        if workers <= 1 or len(tasks) <= 1:
-            for t in tasks:
-                yield fn(t)
-                bar.update()
-        else:
-            # spawn, not fork: a forked worker inherits locks held by the parent's other threads
-            # (ONNX Runtime's pool, rclpy executors in a test process) and can hang on them.
-            ctx = mp.get_context('spawn')
-            with ctx.Pool(workers) as pool:
-                for r in pool.imap_unordered(fn, tasks, chunksize=1):
-                    yield r
-                    bar.update()
+        for r in ex.map(fn, tasks, label=_session_label):
+            yield r
+            bar.update()
     finally:
         bar.close()
+        if ex is not pool:
+            ex.close()
 
 
 def session_refs(corpus: Path | str, repeat: int = 1) -> list[SessionRef]:
-    """The corpus's sessions; ``repeat`` > 1 lists each again under ``<id>~k`` (benchmarks)."""
+    """The corpus's sessions (absolute paths: a cluster's workers do not share our working
+    directory); ``repeat`` > 1 lists each again under ``<id>~k`` (benchmarks)."""
+    corpus = Path(corpus).resolve()
     ids = list_sessions(corpus)
     refs = []
     for k in range(repeat):
@@ -376,10 +395,11 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
     pooled = PooledCurve(config.latency.lags_ms)
     curves: dict[str, LatencyCurve] = {}
     reports: dict[str, SessionReport] = {}
-    with tempfile.TemporaryDirectory(prefix='rus_dataset_') as tmp:
+    with make_executor(config.cluster, config.workers) as ex, \
+            tempfile.TemporaryDirectory(prefix='rus_dataset_', dir=config.work_dir) as tmp:
         work = Path(tmp)
         tasks = [(ref, r_ps, config, work) for ref in refs]
-        for s1 in _map(_stage1_task, tasks, config.workers, 'stage 1: read, latency, segment',
+        for s1 in _map(_stage1_task, tasks, ex, 'stage 1: read, latency, segment',
                        config.progress):
             reports[s1.report.session] = s1.report
             if s1.curve is not None and s1.report.used:
@@ -404,8 +424,8 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
             if writer:
                 writer.writerow(CHUNK_FIELDS)
             tasks2 = [(ref, tau_ns, config, work) for ref in used]
-            for sid, got in _map(_stage2_task, tasks2, config.workers,
-                                 'stage 2: frames, features', config.progress):
+            for sid, got in _map(_stage2_task, tasks2, ex, 'stage 2: frames, features',
+                                 config.progress):
                 if isinstance(got, str):
                     reports[sid] = _replace(reports[sid], status='skipped', reason=got)
                     continue
