@@ -50,6 +50,18 @@ TOPICS = {
 }
 
 
+
+def offered_qos(topic: str):
+    """The QoS the live graph's publisher of ``topic`` offers (stored for rus_bag's player, so
+    a played lockstep bag matches the nodes' subscriptions, deadlines included)."""
+    from rus_common import qos
+    return {'ft/wrench': qos.sensor, 'fr5/tcp_pose': qos.sensor, 'us/image_raw': qos.sensor,
+            'force/cmd_vz': lambda: qos.command(qos.FORCE_CMD_PERIOD_S),
+            'safety/cmd_twist': lambda: qos.command(qos.SAFETY_CMD_PERIOD_S),
+            'dimc/cmd_twist': lambda: qos.command(qos.DIMC_CMD_PERIOD_S),
+            'safety/state': qos.latched_state}.get(topic, qos.state_stream)()
+
+
 class EpisodeBag:
     """Writes one lockstep episode; a context manager (closing finishes the MCAP summary)."""
 
@@ -59,9 +71,10 @@ class EpisodeBag:
         self.images = images
         self.writer = BagWriter(path, metadata=metadata or {}, reproducible=True)
         for topic, msgtype in TOPICS.items():
-            self.writer.add_topic(topic, msgtype)
+            self.writer.add_topic(topic, msgtype, offered_qos=[offered_qos(topic)])
         if images:
-            self.writer.add_topic('us/image_raw', 'sensor_msgs/msg/Image')
+            self.writer.add_topic('us/image_raw', 'sensor_msgs/msg/Image',
+                                  offered_qos=[offered_qos('us/image_raw')])
         self._safety_key: tuple[int, str] | None = None
         self._heartbeat_ns: int | None = None
         self._truth_ns: int | None = None
