@@ -306,7 +306,7 @@ def episode_figure(r: EpisodeResult, path: Path) -> None:
             ax.axvline(s['time_to_first_view_s'], color='g', lw=1)
     fig.suptitle(f'{r.spec.name} (seed {r.spec.seed}): '
                  f'{"task-relevant view" if s["success"] else "no task-relevant view"}')
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90)
     plt.close(fig)

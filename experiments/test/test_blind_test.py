@@ -114,3 +114,17 @@ def test_bad_arguments_stop_with_a_clear_message(tmp_path, capsys):
     assert bt.main(['table3', '--bags', str(tmp_path / 'bags'), '--out',
                     str(tmp_path / 'out')]) == 2
     assert Path(tmp_path / 'out').exists() is False
+
+
+@pytest.mark.timeout(300)
+def test_episodes_on_a_dask_cluster_score_as_on_the_local_pool(tmp_path):
+    import distributed
+    specs = [bt.EpisodeSpec(s, bp.to_dict(bp.get('pose2')), c, 2.0, None, frames=False)
+             for s in (1, 2) for c in bt.CONDITIONS]
+    local = [r.score for r in bt.run_specs(specs, workers=2, cluster=None)]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1', dashboard_address=None) as cluster:
+        remote = [r.score for r in bt.run_specs(specs, workers=2,
+                                                cluster=cluster.scheduler_address)]
+    assert remote == local
+    assert local[0] != local[2]          # another seed, another episode
