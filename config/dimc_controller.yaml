@@ -10,8 +10,8 @@ dimc_controller:
     search_axes: y,theta_x,theta_y
     rate_hz: 10.0
     find_range_deg: 12.0
-    find_range_mm: 25.0
-    off_axis_range_scale: 1.0
+    find_range_mm: 50.0
+    off_axis_range_scale: 0.5
     widen_factor: 1.6
     max_range_deg: 30.0
     max_range_mm: 60.0
@@ -41,4 +41,4 @@ dimc_controller:
     probe_frame: probe
     demonstration_source: results/demonstrations/dimc_demonstration.yaml sha256:eb97589423291a10
     self_probe_source: config/self_probe.yaml sha256:4d863fdde1c5fcce
-    envelope_source: config/dimc_envelope.yaml sha256:c342bb5cea09b609
+    envelope_source: config/dimc_envelope.yaml sha256:696f12947d8e849c

@@ -4,12 +4,16 @@
 dimc_envelope:
   rate_hz: 10.0                # control tick = dimc/cmd_twist rate (paper: 10 Hz)
   find_range_deg: 12.0         # first sweep, centring rotation: +-12 deg
-  find_range_mm: 25.0          # first sweep, centring translation: +-25 mm
-  off_axis_range_scale: 1.0    # (ours; the authors sweep the other axes over half the range)
-                               #   the phantom's lumen lies 33-45 mm along probe y from every
-                               #   blind pose (sim_phantom/blind_poses.py): at half range the
-                               #   y sweep (12.5 mm, x1.6 a pass) reaches it only in pass 4,
-                               #   ~100 s in; at the full range in pass 2 (40 mm), ~35-50 s in
+  find_range_mm: 50.0         # (ours; the authors: +-25 mm) first sweep of a translation. The
+                               #   centring axis is a rotation, so translations sweep half of
+                               #   this, +-25 mm: the phantom's lumen lies 33-45 mm along probe
+                               #   y from every blind pose (sim_phantom/blind_poses.py), and at
+                               #   the authors' +-12.5 mm the y sweep reaches it only in pass 4,
+                               #   ~100 s in; here in pass 2 (40 mm). With the off-axis
+                               #   rotations swept wider too (+-12 deg), the live monitoring run
+                               #   on 2 cores drew 121 supervisor retreats on stale streams
+                               #   against 5 at +-6 deg (the cause not isolated)
+  off_axis_range_scale: 0.5    # the other axes sweep half the range
   widen_factor: 1.6            # after a pass without a view
   max_range_deg: 30.0
   max_range_mm: 60.0
