@@ -7,6 +7,7 @@ Layers, lowest first (a package may import only packages of a lower layer):
 0. ``rus_interfaces``  1. ``rus_common``
 2. product nodes: safety_supervisor, force_admittance, fr5_bridge, rus_bag, us_perception,
    sonologger_driver
+   rus_cli (the graph's command line where ``ros2`` is absent)
 3. ``dataset_tools`` (offline tools over product data)
 4. ``fr5_emulator`` (the SITL controller; imports no project package)  5. ``sim_phantom``
 6. ``sim_datasets`` (offline generators)  7. ``experiments`` (drivers of the live stack)
@@ -30,6 +31,7 @@ LAYER = {
     'rus_interfaces': 0, 'rus_common': 1,
     'safety_supervisor': 2, 'force_admittance': 2, 'fr5_bridge': 2, 'rus_bag': 2,
     'us_perception': 2, 'sonologger_driver': 2, 'dimc_controller': 2,
+    'rus_cli': 2,
     'dataset_tools': 3,
     'fr5_emulator': 4, 'sim_phantom': 5, 'sim_datasets': 6, 'experiments': 7,
 }
