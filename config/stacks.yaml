@@ -28,6 +28,8 @@ nodes:
   # The 60 s self-probe takes DIMC's place on dimc/cmd_twist; writes config/self_probe.yaml.
   dimc_self_probe: {package: dimc_controller, executable: dimc_self_probe, params: false}
   monitor_console: {package: experiments, executable: monitor_console, params: false}
+  # The operator's console: rerun web viewer and Foxglove server (config/operator_console.yaml).
+  operator_console: {package: operator_console, executable: operator_console}
 
 stacks:
   # The force envelope: the supervisor and the admittance loop.
@@ -53,6 +55,9 @@ stacks:
   # Main job of the README (scripts/demo): sim_monitoring with its live line and verdict.
   sim_monitoring_demo: [phantom_sim_monitoring, fr5_bridge, safety_supervisor, force_admittance,
                         us_perception, dimc_controller, monitor_console]
+  # sim_monitoring watched through the operator console (rerun web viewer, Foxglove).
+  sim_monitoring_console: [phantom_sim_monitoring, fr5_bridge, safety_supervisor, force_admittance,
+                           us_perception, dimc_controller, operator_console]
   # The robot self-probe on the bladder phantom, the lumen in view (home pose).
   sim_self_probe: [phantom_sim_bladder, fr5_bridge, safety_supervisor, force_admittance,
                    us_perception, dimc_self_probe]

@@ -99,3 +99,43 @@ def start_stack(tmp_path):
     yield start
     for s in stacks:
         s.stop()
+
+
+CONSOLE_MODE_NAMES = {0: 'IDLE', 1: 'FIND', 2: 'HOLD', 3: 'HOME', 4: 'RETURN'}
+
+
+def _stamp(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+@pytest.fixture(scope='session')
+def console_episode(tmp_path_factory) -> dict:
+    """The bag of a lockstep episode with its frames (pose 2, DIMC, Find -> Hold, 20 s from
+    contact), and what the operator console must show of it: image count, dx by stamp, the DIMC
+    mode changes, the features by stamp."""
+    from experiments import blind_test as bt
+    from rus_bag import BagReader
+    from sim_phantom import blind_poses as bp
+    d = tmp_path_factory.mktemp('console_episode')
+    cwd = os.getcwd()
+    os.chdir(d)                                    # MuJoCo writes MUJOCO_LOG.TXT here
+    try:
+        spec = bt.EpisodeSpec(0, bp.to_dict(bp.get('pose2')), 'dimc', 20.0,
+                              str(d / 'episode'), frames=False, images=True)
+        result = bt.run_episode(spec)
+    finally:
+        os.chdir(cwd)
+    truth = {'bag': Path(result.bag), 'images': 0, 'dx': {}, 'modes': [], 'features': {}}
+    with BagReader(result.bag) as r:
+        for m in r.messages(['/us/image_raw', '/us/features', '/dimc/state']):
+            msg = m.message()
+            if m.topic == '/us/image_raw':
+                truth['images'] += 1
+            elif m.topic == '/us/features':
+                truth['dx'][_stamp(msg)] = msg.dx
+                truth['features'][_stamp(msg)] = (msg.area, msg.dx,
+                                                  msg.largest_component_fraction)
+            elif not truth['modes'] or truth['modes'][-1] != CONSOLE_MODE_NAMES[msg.mode]:
+                truth['modes'].append(CONSOLE_MODE_NAMES[msg.mode])
+    assert truth['images'] > 100 and 'HOLD' in truth['modes'], truth['modes']
+    return truth

@@ -29,6 +29,7 @@ EDGE = {
     'experiments.console': 'a console node',
     'experiments.episode_bag': "writes a lockstep episode as the live graph's messages",
     'experiments.monitor_console': 'a console node (the main job'"'"'s verdict)',
+    'operator_console.actions': "calls the bridge's services and the admittance's parameters",
 }
 
 _PROBE = r"""

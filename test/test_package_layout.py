@@ -8,7 +8,7 @@ Layers, lowest first (a package may import only packages of a lower layer):
 2. product nodes: safety_supervisor, force_admittance, fr5_bridge, rus_bag, us_perception,
    sonologger_driver
    rus_cli (the graph's command line where ``ros2`` is absent)
-3. ``dataset_tools`` (offline tools over product data)
+3. ``dataset_tools`` (offline tools over product data), ``operator_console`` (the operator's view)
 4. ``fr5_emulator`` (the SITL controller; imports no project package)  5. ``sim_phantom``
 6. ``sim_datasets`` (offline generators)  7. ``experiments`` (drivers of the live stack)
 
@@ -32,7 +32,7 @@ LAYER = {
     'safety_supervisor': 2, 'force_admittance': 2, 'fr5_bridge': 2, 'rus_bag': 2,
     'us_perception': 2, 'sonologger_driver': 2, 'dimc_controller': 2,
     'rus_cli': 2,
-    'dataset_tools': 3,
+    'dataset_tools': 3, 'operator_console': 3,
     'fr5_emulator': 4, 'sim_phantom': 5, 'sim_datasets': 6, 'experiments': 7,
 }
 SIMULATOR = {'fr5_emulator', 'sim_phantom', 'sim_datasets', 'experiments'}
@@ -62,6 +62,9 @@ THIRD_PARTY = {
     'rosbags': ('python3-rosbags-pip', 'rosbags'),
     'dask': ('python3-dask-pip', 'dask'),
     'distributed': ('python3-distributed-pip', 'distributed'),
+    'rerun': ('python3-rerun-sdk-pip', 'rerun-sdk'),
+    'foxglove': ('python3-foxglove-sdk-pip', 'foxglove-sdk'),
+    'websockets': ('python3-websockets', 'websockets'),
 }
 # ROS packages are declared by their own name.
 ROS = {'rclpy', 'rcl_interfaces', 'std_srvs', 'ament_index_python', 'builtin_interfaces',
