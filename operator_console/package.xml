@@ -14,6 +14,10 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <!-- the message types it shows, resolved by name (operator_console/topics.py) -->
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rus_interfaces</exec_depend>
   <exec_depend>dimc_controller</exec_depend>
   <exec_depend>rus_bag</exec_depend>
   <exec_depend>rus_common</exec_depend>

@@ -44,7 +44,7 @@ def bag_to_rrd(bag: str | Path, rrd: str | Path, *, name: str = 'operator_consol
     c = scene.counts
     return {'bag': str(bag), 'rrd': str(rrd), 'images': c.images, 'masks': c.masks,
             'features': c.features, 'dimc': c.dimc, 'force': c.force, 'safety': c.safety,
-            'robot': c.robot, 'poses': c.poses,
+            'robot': c.robot, 'poses': c.poses, 'imu': c.imu,
             'mode_changes': [[t, m] for t, m in c.mode_changes],
             'level_changes': [[t, m] for t, m in c.level_changes],
             'last_dx': None if c.last_dx != c.last_dx else c.last_dx,

@@ -23,6 +23,8 @@ Entities (under the recording's root):
 ``safety/level``, ``safety/events``  the supervisor's level and each change with its reason
 ``robot/status``, ``robot/link_age``  the bridge's view of the controller
 ``world/probe``                the probe pose in the robot base frame (a 3-D transform with axes)
+``sonologger/orientation``,    the Sonologger's fused orientation (a 3-D transform with axes)
+``sonologger/gyro``            and its angular rate magnitude [rad/s] (``sonologger/imu``)
 ``status``                     the clinician's plain state: holding, searching, retreating, ...
 =============================  =====================================================================
 """
@@ -71,6 +73,7 @@ class SceneCounts:
     safety: int = 0
     robot: int = 0
     poses: int = 0
+    imu: int = 0
     mode_changes: list[tuple[int, str]] = field(default_factory=list)
     level_changes: list[tuple[int, str]] = field(default_factory=list)
     last_dx: float = math.nan
@@ -114,6 +117,8 @@ class Scene:
                                                    '3 fault)'], marker_sizes=[2.0]), static=True)
         log('world', rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         log('world/probe', rr.TransformAxes3D(0.05), static=True)
+        log('sonologger/orientation', rr.TransformAxes3D(0.05), static=True)
+        log('sonologger/gyro', rr.SeriesLines(names=['|gyro| [rad/s]']), static=True)
         log('world/probe/body', rr.Boxes3D(centers=[(0.0, 0.0, -0.06)],
                                            half_sizes=[(0.02, 0.008, 0.06)],
                                            colors=[(200, 200, 220)]), static=True)
@@ -223,6 +228,14 @@ class Scene:
         self.rec.log('robot/status', rr.TextDocument(text))
         self.counts.robot += 1
 
+    def on_imu(self, t_ns: int, quaternion_xyzw: tuple[float, float, float, float],
+               gyro_rad_s: tuple[float, float, float]) -> None:
+        self._at(t_ns)
+        self.rec.log('sonologger/orientation',
+                     rr.Transform3D(quaternion=rr.Quaternion(xyzw=quaternion_xyzw)))
+        self.rec.log('sonologger/gyro', rr.Scalars(float(np.linalg.norm(gyro_rad_s))))
+        self.counts.imu += 1
+
     def on_pose(self, t_ns: int, position_m: tuple[float, float, float],
                 quaternion_xyzw: tuple[float, float, float, float]) -> None:
         self._at(t_ns)
@@ -248,6 +261,7 @@ def blueprint():
                                    contents=['dimc/mode', 'safety/level']),
                 rrb.TextLogView(name='events', contents=['dimc/events', 'safety/events',
                                                          'events', 'operator/actions']),
-                rrb.Spatial3DView(name='probe', origin='world')),
+                rrb.Spatial3DView(name='probe', origin='/',
+                                  contents=['world/**', 'sonologger/orientation/**'])),
             column_shares=[3, 2]),
         collapse_panels=True)

@@ -81,6 +81,12 @@ def _pose(scene: Scene, msg: Any) -> None:
                   (float(q.x), float(q.y), float(q.z), float(q.w)))
 
 
+def _imu(scene: Scene, msg: Any) -> None:
+    q, w = msg.orientation, msg.angular_velocity
+    scene.on_imu(stamp_ns(msg), (float(q.x), float(q.y), float(q.z), float(q.w)),
+                 (float(w.x), float(w.y), float(w.z)))
+
+
 # topic -> (message type, QoS data class in rus_common.qos, adapter)
 TOPICS: dict[str, tuple[str, str, Callable[[Scene, Any], None]]] = {
     'us/image_sector': ('sensor_msgs/msg/Image', 'sensor', _sector),
@@ -92,6 +98,7 @@ TOPICS: dict[str, tuple[str, str, Callable[[Scene, Any], None]]] = {
     'safety/state': ('rus_interfaces/msg/SafetyState', 'latched_state', _safety),
     'fr5/status': ('rus_interfaces/msg/RobotStatus', 'state_stream', _robot),
     'fr5/tcp_pose': ('geometry_msgs/msg/PoseStamped', 'sensor', _pose),
+    'sonologger/imu': ('sensor_msgs/msg/Imu', 'sensor', _imu),
 }
 
 

@@ -89,3 +89,33 @@ def test_a_console_with_no_output_is_refused_with_the_parameter_name():
     with pytest.raises(ParameterValueError, match='allow_actions'):
         OperatorConsoleParams(rerun_web=True, foxglove=False, allow_actions=True)
     OperatorConsoleParams(rrd_path='x.rrd')
+
+
+def test_every_adapter_reads_its_message_by_field_name(tmp_path):
+    """Each topic's adapter on a message built from its rclpy class (what the node and a bag
+    give it): the scene counts one of each, and a wrong encoding is refused, not shown."""
+    import importlib
+
+    from operator_console.topics import TOPICS, MessageError, show
+
+    rec = rr.RecordingStream('test_adapters')
+    rec.save(str(tmp_path / 'a.rrd'))
+    scene = Scene(rec)
+    for topic, (msgtype, _, _) in TOPICS.items():
+        pkg, _, name = msgtype.split('/')
+        msg = getattr(importlib.import_module(f'{pkg}.msg'), name)()
+        if msgtype == 'sensor_msgs/msg/Image':
+            msg.encoding, msg.height, msg.width, msg.step = 'mono8', 4, 6, 6
+            msg.data = bytes(range(24))
+        if msgtype == 'sensor_msgs/msg/Imu':
+            msg.orientation.w = 1.0
+        assert show(scene, topic, msg), topic
+        assert show(scene, '/' + topic, msg), topic          # a bag's absolute name
+    assert not show(scene, 'ft/wrench', object())
+    c = scene.counts
+    assert (c.images, c.masks, c.features, c.dimc, c.force, c.safety, c.robot, c.poses,
+            c.imu) == (2, 2, 2, 2, 2, 2, 2, 2, 2)
+    bad = importlib.import_module('sensor_msgs.msg').Image(encoding='rgb8', height=1, width=1,
+                                                           step=3, data=b'abc')
+    with pytest.raises(MessageError, match='rgb8'):
+        show(scene, 'us/mask', bad)
