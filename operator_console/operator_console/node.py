@@ -23,17 +23,25 @@ from __future__ import annotations
 
 import sys
 
+from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import Image, Imu
 
 from operator_console.outputs import open_recording
 from operator_console.params import OperatorConsoleParams
 from operator_console.scene import Scene
 from operator_console.topics import TOPICS, MessageError, show
-from rus_bag.reader import message_class
 from rus_common import qos
 from rus_common.node_main import main_for
 from rus_common.params import declare
+from rus_interfaces.msg import DimcState, ForceState, ImageFeatures, RobotStatus, SafetyState
+
+
+# The classes of the types operator_console.topics names.
+MESSAGE_CLASSES = {f'{c.__module__.split(".")[0]}/msg/{c.__name__}': c
+                   for c in (Image, Imu, PoseStamped, DimcState, ForceState, ImageFeatures,
+                             RobotStatus, SafetyState)}
 
 
 class OperatorConsole(Node):
@@ -56,7 +64,7 @@ class OperatorConsole(Node):
             urls.append(f'foxglove ws://{self.params.foxglove_host}:{self.fox.port}')
         self._classes = {}
         for topic, (msgtype, qos_class, _) in TOPICS.items():
-            cls = message_class(msgtype)
+            cls = MESSAGE_CLASSES[msgtype]
             self._classes[topic] = cls
             self.create_subscription(cls, topic, lambda data, t=topic: self._on_raw(t, data),
                                      getattr(qos, qos_class)(), raw=True)
