@@ -37,7 +37,6 @@ from rus_common.node_main import main_for
 from rus_common.params import declare
 from rus_interfaces.msg import DimcState, ForceState, ImageFeatures, RobotStatus, SafetyState
 
-
 # The classes of the types operator_console.topics names.
 MESSAGE_CLASSES = {f'{c.__module__.split(".")[0]}/msg/{c.__name__}': c
                    for c in (Image, Imu, PoseStamped, DimcState, ForceState, ImageFeatures,
