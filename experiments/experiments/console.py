@@ -27,14 +27,15 @@ LEVELS = {SafetyState.OK: 'OK', SafetyState.WARN: 'WARN', SafetyState.RETREAT: '
 @dataclass(frozen=True)
 class ConsoleParams:
     print_period_s: float = param(0.5, 'Trace line period', unit='s', minimum=0.05,
-                                  maximum=10.0)
-    exit_when_held: bool = param(True, 'Exit 0 once F* is held for hold_s, 1 at timeout_s')
+                                  maximum=10.0, read_only=True)
+    exit_when_held: bool = param(True, 'Exit 0 once F* is held for hold_s, 1 at timeout_s',
+                                 read_only=True)
     hold_s: float = param(10.0, 'How long the 1 s mean |F| must stay in the dead band',
-                          unit='s', minimum=1.0, maximum=600.0)
+                          unit='s', minimum=1.0, maximum=600.0, read_only=True)
     timeout_s: float = param(180.0, 'Give up (exit 1) after this long', unit='s',
-                             minimum=1.0, maximum=3600.0)
+                             minimum=1.0, maximum=3600.0, read_only=True)
     dead_band_n: float = param(0.05, 'Band around F* that counts as held', unit='N',
-                               minimum=0.001, maximum=1.0)
+                               minimum=0.001, maximum=1.0, read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)

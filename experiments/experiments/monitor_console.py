@@ -49,29 +49,31 @@ MODES = {DimcState.IDLE: 'IDLE', DimcState.FIND: 'FIND', DimcState.HOLD: 'HOLD',
 @dataclass(frozen=True)
 class MonitorParams:
     print_period_s: float = param(1.0, 'Trace line period', unit='s', minimum=0.05,
-                                  maximum=10.0)
+                                  maximum=10.0, read_only=True)
     duration_s: float = param(120.0, 'Length of a run without a syringe (fill_ml 0), from the '
-                              'first features', unit='s', minimum=5.0, maximum=3600.0)
+                              'first features', unit='s', minimum=5.0, maximum=3600.0,
+                              read_only=True)
     find_timeout_s: float = param(150.0, 'The run ends if no view is held by then', unit='s',
-                                  minimum=5.0, maximum=3600.0)
+                                  minimum=5.0, maximum=3600.0, read_only=True)
     fill_ml: float = param(80.0, 'Syringe fill once the view is held, then withdrawn (0: none)',
-                           unit='mL', minimum=0.0, maximum=200.0)
+                           unit='mL', minimum=0.0, maximum=200.0, read_only=True)
     fill_s: float = param(15.0, 'Duration of the fill and of the withdrawal', unit='s',
-                          minimum=0.5, maximum=120.0)
+                          minimum=0.5, maximum=120.0, read_only=True)
     settle_s: float = param(5.0, 'The view is held this long before the fill', unit='s',
-                            minimum=0.0, maximum=120.0)
+                            minimum=0.0, maximum=120.0, read_only=True)
     plateau_s: float = param(5.0, 'Time at the full volume before the withdrawal', unit='s',
-                             minimum=0.0, maximum=120.0)
+                             minimum=0.0, maximum=120.0, read_only=True)
     after_s: float = param(10.0, 'Time after the withdrawal before the run ends', unit='s',
-                           minimum=0.0, maximum=120.0)
+                           minimum=0.0, maximum=120.0, read_only=True)
     startup_timeout_s: float = param(120.0, 'Give up if no features arrive by then', unit='s',
-                                     minimum=5.0, maximum=600.0)
+                                     minimum=5.0, maximum=600.0, read_only=True)
     min_held_fraction: float = param(0.8, 'Pass: held this fraction of the time after the '
-                                     'first task-relevant view', minimum=0.0, maximum=1.0)
-    summary_path: str = param('', 'Write the summary here as JSON ("" = do not)')
+                                     'first task-relevant view', minimum=0.0, maximum=1.0,
+                                     read_only=True)
+    summary_path: str = param('', 'Write the summary here as JSON ("" = do not)', read_only=True)
     start_at: str = param('features', "The run's start: 'features' (the first frame) or "
                           "'contact' (the first |F| >= 1 N, the blind test's episodes)",
-                          choices=START_AT)
+                          choices=START_AT, read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)
