@@ -12,6 +12,7 @@ import base64
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -88,6 +89,25 @@ class Chromium:
         shutil.rmtree(self.profile, ignore_errors=True)
 
 
+def listeners(ports: list[int]) -> dict[int, set[str]]:
+    """The addresses that listen on ``ports`` on this machine (IPv4 and IPv6, /proc/net)."""
+    out: dict[int, set[str]] = {p: set() for p in ports}
+    for table, v6 in (('/proc/net/tcp', False), ('/proc/net/tcp6', True)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            addr, port = local.split(':')
+            if state != '0A' or int(port, 16) not in out:          # 0A: LISTEN
+                continue
+            raw = bytes.fromhex(addr)
+            if v6:
+                words = [raw[i:i + 4][::-1] for i in range(0, 16, 4)]
+                text = socket.inet_ntop(socket.AF_INET6, b''.join(words))
+            else:
+                text = socket.inet_ntoa(raw[::-1])
+            out[int(port, 16)].add(text)
+    return out
+
+
 def _longest_run(idx: np.ndarray) -> tuple[int, int] | None:
     if idx.size == 0:
         return None
@@ -143,6 +163,7 @@ def test_the_served_web_viewer_draws_the_ultrasound_image(console_episode, start
                             '-p', 'bag_player:rate:=2.0',
                             '-p', 'bag_player:wait_for_subscribers:=5')
         assert stack.proc.wait(timeout=200) == 0, stack.log('bag_player')[-2000:]
+        listening = listeners([web, grpc])   # the viewer and its data: loopback only
         chromium = Chromium()
         url = f'http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy'
         chromium.call('Page.enable')
@@ -168,3 +189,4 @@ def test_the_served_web_viewer_draws_the_ultrasound_image(console_episode, start
             console.kill()
             out, _ = console.communicate()
     assert 'serving http://127.0.0.1' in out, out[-2000:]
+    assert listening == {web: {'127.0.0.1'}, grpc: {'127.0.0.1'}}, listening

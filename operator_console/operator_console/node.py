@@ -48,7 +48,8 @@ class OperatorConsole(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('operator_console', **kwargs)
         self.params = declare(self, OperatorConsoleParams)
-        self.rec, urls = open_recording(self.params)
+        self.outputs = open_recording(self.params)
+        self.rec, urls = self.outputs.rec, self.outputs.urls
         self.scene = Scene(self.rec)
         self.dropped = 0
         self.actions = None
@@ -86,7 +87,8 @@ class OperatorConsole(Node):
         if self.fox is not None:
             self.fox.stop()
         if self.params.rerun_outputs:
-            self.rec.flush()
+            self.rec.flush(timeout_sec=5.0)
+        self.outputs.close()
         super().destroy_node()
 
 

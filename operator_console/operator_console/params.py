@@ -12,8 +12,8 @@ class OperatorConsoleParams:
     rerun_spawn: bool = param(False, 'Start the native rerun viewer and stream to it',
                               read_only=True)
     rerun_web: bool = param(False, 'Serve the rerun web viewer on this host', read_only=True)
-    rerun_host: str = param('127.0.0.1', 'Address the rerun data server binds (loopback unless '
-                                         'told otherwise)', read_only=True)
+    rerun_host: str = param('127.0.0.1', 'Address the web viewer and its data server bind '
+                                         '(loopback unless told otherwise)', read_only=True)
     rerun_web_port: int = param(9090, 'HTTP port of the web viewer', minimum=1, maximum=65535,
                                 read_only=True)
     rerun_grpc_port: int = param(9876, 'gRPC port the web viewer reads the data from',
