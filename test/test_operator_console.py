@@ -68,6 +68,21 @@ def test_a_bag_written_as_rrd_offline_shows_every_message(console_episode, tmp_p
     assert got['modes'] == episode['modes']
 
 
+def foxglove_connect(url: str, timeout_s: float):
+    """A Foxglove WebSocket connection (foxglove-sdk's subprotocol, or the older one), retried
+    until the server listens or ``timeout_s`` passes."""
+    from websockets.sync.client import connect
+    end = time.monotonic() + timeout_s
+    while True:
+        try:
+            return connect(url, open_timeout=2.0, max_size=None,
+                           subprotocols=['foxglove.sdk.v1', 'foxglove.websocket.v1'])
+        except OSError:
+            if time.monotonic() > end:
+                raise
+            time.sleep(0.2)
+
+
 class FoxgloveClient(threading.Thread):
     """A Foxglove WebSocket client: takes the server's advertisement, subscribes to ``topics``
     and keeps the binary MessageData payloads per topic."""
@@ -82,18 +97,8 @@ class FoxgloveClient(threading.Thread):
 
     def run(self) -> None:
         from websockets.exceptions import ConnectionClosedOK
-        from websockets.sync.client import connect
         try:
-            end = time.monotonic() + 60.0
-            while True:                       # the server starts with the console node
-                try:
-                    ws = connect(self.url, open_timeout=2.0, max_size=None,
-                                 subprotocols=['foxglove.sdk.v1', 'foxglove.websocket.v1'])
-                    break
-                except OSError:
-                    if time.monotonic() > end:
-                        raise
-                    time.sleep(0.2)
+            ws = foxglove_connect(self.url, 60.0)    # the server starts with the console node
             subs: dict[int, str] = {}
             with ws:
                 while not self.stop.is_set():
@@ -200,18 +205,8 @@ def foxglove_call(url: str, name: str, request: dict, timeout_s: float = 60.0) -
     """Call the Foxglove service ``name`` (JSON) as Foxglove's Service Call panel does: the
     server's advertiseServices, then a ServiceCallRequest (opcode 2); the response's JSON and
     the advertisement of every service."""
-    from websockets.sync.client import connect
     end = time.monotonic() + timeout_s
-    while True:
-        try:
-            ws = connect(url, open_timeout=2.0, max_size=None,
-                         subprotocols=['foxglove.sdk.v1', 'foxglove.websocket.v1'])
-            break
-        except OSError:
-            if time.monotonic() > end:
-                raise
-            time.sleep(0.2)
-    with ws:
+    with foxglove_connect(url, timeout_s) as ws:
         services: dict = {}
         while name not in services:
             frame = ws.recv(timeout=max(0.1, end - time.monotonic()))
@@ -234,9 +229,7 @@ def foxglove_call(url: str, name: str, request: dict, timeout_s: float = 60.0) -
 
 def foxglove_services(url: str, wait_s: float = 3.0) -> dict:
     """The services a Foxglove server advertises within ``wait_s`` of connecting."""
-    from websockets.sync.client import connect
-    with connect(url, open_timeout=10.0, max_size=None,
-                 subprotocols=['foxglove.sdk.v1', 'foxglove.websocket.v1']) as ws:
+    with foxglove_connect(url, 10.0) as ws:
         services: dict = {}
         end = time.monotonic() + wait_s
         while time.monotonic() < end:

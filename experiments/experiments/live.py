@@ -24,13 +24,13 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from rus_common import qos
+from rus_common.params import parameter_messages
 from rus_interfaces.msg import RobotStatus, SafetyState, SyringeCommand
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -221,13 +221,9 @@ class LiveBench:
         again: a Fast DDS service can match the request writer before the reply reader, and the
         first reply is then lost (ros2/rclpy#1191) - seen on a loaded 2-core machine right
         after the stack started."""
-        params = []
-        if force_target_n is not None:
-            params.append(Parameter(name='force_target_n', value=ParameterValue(
-                type=ParameterType.PARAMETER_DOUBLE, double_value=float(force_target_n))))
-        if enabled is not None:
-            params.append(Parameter(name='enabled', value=ParameterValue(
-                type=ParameterType.PARAMETER_BOOL, bool_value=bool(enabled))))
+        params = parameter_messages({
+            'force_target_n': None if force_target_n is None else float(force_target_n),
+            'enabled': None if enabled is None else bool(enabled)})
         client = self.driver.param_client
         end = time.monotonic() + timeout_s
         if not client.wait_for_service(timeout_sec=timeout_s):

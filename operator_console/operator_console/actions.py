@@ -28,12 +28,12 @@ from typing import Any
 import rerun as rr
 from foxglove import Schema
 from foxglove.websocket import MessageSchema, Service, ServiceRequest, ServiceSchema
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
 from std_srvs.srv import SetBool, Trigger
 
 from operator_console.scene import Scene
+from rus_common.params import parameter_messages
 
 
 def _json_schema(name: str, properties: dict[str, str]) -> MessageSchema:
@@ -82,13 +82,9 @@ class OperatorActions:
 
     def set_admittance(self, force_target_n: float | None = None,
                        enabled: bool | None = None) -> dict[str, Any]:
-        params = []
-        if force_target_n is not None:
-            params.append(Parameter(name='force_target_n', value=ParameterValue(
-                type=ParameterType.PARAMETER_DOUBLE, double_value=float(force_target_n))))
-        if enabled is not None:
-            params.append(Parameter(name='enabled', value=ParameterValue(
-                type=ParameterType.PARAMETER_BOOL, bool_value=bool(enabled))))
+        params = parameter_messages({
+            'force_target_n': None if force_target_n is None else float(force_target_n),
+            'enabled': None if enabled is None else bool(enabled)})
         if not params:
             raise ActionError('force_admittance/set: give force_target_n and/or enabled')
         r = self._call(self._params, SetParameters.Request(parameters=params))

@@ -15,14 +15,16 @@ from typing import Any, TypeVar
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
+    Parameter,
     ParameterDescriptor,
     ParameterType,
+    ParameterValue,
     SetParametersResult,
 )
 
 from rus_common.schema import ConfigError, ParameterValueError, allowed_values
 
-__all__ = ['ConfigError', 'ParameterValueError', 'declare', 'on_update']
+__all__ = ['ConfigError', 'ParameterValueError', 'declare', 'on_update', 'parameter_messages']
 
 T = TypeVar('T')
 
@@ -115,3 +117,22 @@ def on_update(node: Any, current: Callable[[], T], apply: Callable[[T], None]) -
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(callback)
+
+
+def parameter_messages(values: dict[str, Any]) -> list[Any]:
+    """rcl_interfaces ``Parameter`` messages for a set_parameters request: bool, int, float and
+    str values, in the order given (``None`` values are left out)."""
+    kinds = [(bool, ParameterType.PARAMETER_BOOL, 'bool_value'),
+             (int, ParameterType.PARAMETER_INTEGER, 'integer_value'),
+             (float, ParameterType.PARAMETER_DOUBLE, 'double_value'),
+             (str, ParameterType.PARAMETER_STRING, 'string_value')]
+    out = []
+    for name, value in values.items():
+        if value is None:
+            continue
+        kind = next((k for k in kinds if isinstance(value, k[0])), None)
+        if kind is None:
+            raise TypeError(f'parameter {name}: unsupported value {value!r}')
+        out.append(Parameter(name=name, value=ParameterValue(type=kind[1],
+                                                             **{kind[2]: value})))
+    return out

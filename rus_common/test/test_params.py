@@ -77,3 +77,17 @@ def test_run_time_updates_go_through_the_schema(rclpy_context) -> None:
     assert not node.set_parameters([Parameter('limit', value=1.0)])[0].successful  # read-only
     assert not node.set_parameters([Parameter('gain', value='x')])[0].successful
     node.destroy_node()
+
+
+def test_parameter_messages_carry_each_type_and_leave_out_none():
+    from rcl_interfaces.msg import ParameterType
+
+    from rus_common.params import parameter_messages
+    msgs = parameter_messages({'f': 2.0, 'on': False, 'n': 3, 's': 'x', 'skip': None})
+    assert [(m.name, m.value.type) for m in msgs] == [
+        ('f', ParameterType.PARAMETER_DOUBLE), ('on', ParameterType.PARAMETER_BOOL),
+        ('n', ParameterType.PARAMETER_INTEGER), ('s', ParameterType.PARAMETER_STRING)]
+    assert (msgs[0].value.double_value, msgs[1].value.bool_value, msgs[2].value.integer_value,
+            msgs[3].value.string_value) == (2.0, False, 3, 'x')
+    with pytest.raises(TypeError, match='skip2'):
+        parameter_messages({'skip2': [1, 2]})

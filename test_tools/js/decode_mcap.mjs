@@ -29,6 +29,8 @@ import decompressLZ4 from "@foxglove/wasm-lz4";
 import * as zstd from "@foxglove/wasm-zstd";
 import { McapIndexedReader } from "@mcap/core";
 
+import { plain } from "./plain.mjs";
+
 function usage(message) {
   process.stderr.write(`decode_mcap: ${message}\n`);
   process.stderr.write("usage: node decode_mcap.mjs FILE.mcap [--samples N]\n");
@@ -53,27 +55,6 @@ function parseArgs(argv) {
   }
   if (file === undefined) usage("no file given");
   return { file, samples };
-}
-
-// JSON for a decoded message: what JSON.stringify cannot write (BigInt, typed arrays, NaN).
-function plain(value) {
-  if (typeof value === "bigint") {
-    return value >= BigInt(Number.MIN_SAFE_INTEGER) && value <= BigInt(Number.MAX_SAFE_INTEGER)
-      ? Number(value) : value.toString();
-  }
-  if (typeof value === "number") {
-    return Number.isFinite(value) ? value : { $float: String(value) };
-  }
-  if (ArrayBuffer.isView(value)) {
-    return Array.from(value, plain);
-  }
-  if (Array.isArray(value)) {
-    return value.map(plain);
-  }
-  if (value !== null && typeof value === "object") {
-    return Object.fromEntries(Object.entries(value).map(([k, v]) => [k, plain(v)]));
-  }
-  return value;
 }
 
 function errorText(err) {
