@@ -22,6 +22,10 @@ nodes:
   sonologger_driver: {package: sonologger_driver, executable: sonologger_driver}
   # The driver on the board emulator and simulated frames (config/sonologger_driver_emulated.yaml).
   sonologger_driver_emulated: {package: sonologger_driver, executable: sonologger_driver}
+  # The PaXini PX6D six-axis F/T sensor over USB serial (ft_driver/README.md), and the driver
+  # on its pty emulator (config/ft_driver_emulated.yaml).
+  ft_driver: {package: ft_driver, executable: ft_driver}
+  ft_driver_emulated: {package: ft_driver, executable: ft_driver}
   bag_recorder: {package: rus_bag, executable: bag_recorder}
   bag_player: {package: rus_bag, executable: bag_player}
   dimc_controller: {package: dimc_controller, executable: dimc_controller}

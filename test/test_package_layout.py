@@ -31,7 +31,7 @@ LAYER = {
     'rus_interfaces': 0, 'rus_common': 1,
     'safety_supervisor': 2, 'force_admittance': 2, 'fr5_bridge': 2, 'rus_bag': 2,
     'us_perception': 2, 'sonologger_driver': 2, 'dimc_controller': 2,
-    'rus_cli': 2,
+    'rus_cli': 2, 'ft_driver': 2,
     'dataset_tools': 3, 'operator_console': 3,
     'fr5_emulator': 4, 'sim_phantom': 5, 'sim_datasets': 6, 'experiments': 7,
 }
