@@ -190,3 +190,8 @@ def test_the_served_web_viewer_draws_the_ultrasound_image(console_episode, start
             out, _ = console.communicate()
     assert 'serving http://127.0.0.1' in out, out[-2000:]
     assert listening == {web: {'127.0.0.1'}, grpc: {'127.0.0.1'}}, listening
+    # The viewer ended with the console: nothing is left holding the ports.
+    end = time.monotonic() + 10.0
+    while any(listeners([web, grpc]).values()) and time.monotonic() < end:
+        time.sleep(0.2)
+    assert not any(listeners([web, grpc]).values()), listeners([web, grpc])

@@ -63,6 +63,7 @@ THIRD_PARTY = {
     'dask': ('python3-dask-pip', 'dask'),
     'distributed': ('python3-distributed-pip', 'distributed'),
     'rerun': ('python3-rerun-sdk-pip', 'rerun-sdk'),
+    'rerun_cli': ('python3-rerun-sdk-pip', 'rerun-sdk'),
     'foxglove': ('python3-foxglove-sdk-pip', 'foxglove-sdk'),
     'websockets': ('python3-websockets', 'websockets'),
 }

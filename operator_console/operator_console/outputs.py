@@ -9,10 +9,8 @@ told otherwise. The recording streams to them over gRPC (``rr.GrpcSink``).
 from __future__ import annotations
 
 import ctypes
-import shutil
 import signal
 import subprocess
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,12 +33,14 @@ def _start(args: list[str]) -> subprocess.Popen:
 
 
 def rerun_program() -> str:
-    """The ``rerun`` executable beside this interpreter (the wheel's), else on PATH."""
-    beside = Path(sys.executable).parent / 'rerun'
-    found = str(beside) if beside.exists() else shutil.which('rerun')
-    if found is None:
-        raise FileNotFoundError('the rerun program of rerun-sdk is not installed')
-    return found
+    """The viewer binary of the rerun-sdk wheel (``rerun_cli/rerun``). Not the ``rerun`` script
+    on PATH: that is a Python wrapper that runs the binary as its own child, which would outlive
+    a terminated wrapper holding the ports."""
+    import rerun_cli
+    binary = Path(rerun_cli.__file__).parent / 'rerun'
+    if not binary.exists():
+        raise FileNotFoundError(f'the rerun viewer binary of rerun-sdk is missing: {binary}')
+    return str(binary)
 
 
 @dataclass
