@@ -14,7 +14,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PRODUCT_PACKAGES = ('rus_common', 'safety_supervisor', 'force_admittance', 'fr5_bridge',
                     'us_perception', 'sonologger_driver', 'rus_bag', 'dataset_tools',
-                    'dimc_controller')
+                    'dimc_controller', 'rus_cli', 'operator_console', 'ft_driver')
 FORBIDDEN = re.compile(r"""['"]/?sim/|SimTruth""")
 
 
