@@ -17,7 +17,6 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rus_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-serial</exec_depend>
 
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>

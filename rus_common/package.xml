@@ -16,6 +16,8 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- rus_common.serial_link: the serial drivers' pyserial port (imported lazily) -->
+  <exec_depend>python3-serial</exec_depend>
   <!-- rus_common.executor, only for a cluster address (imported lazily) -->
   <exec_depend>python3-distributed-pip</exec_depend>
 

@@ -57,6 +57,7 @@ from rus_common.link import LinkMonitor
 from rus_common.messages import stamp, wrench_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
+from rus_common.serial_link import TransportReader
 from rus_common.stamps import ClockOffset, TopicStamps, observe_clocks
 
 READ_TIMEOUT_S = 0.005
@@ -66,7 +67,10 @@ LEVELS = {linkstate.CONNECTED: DiagnosticStatus.OK, linkstate.RECONNECTED: Diagn
           linkstate.DISCONNECTED: DiagnosticStatus.ERROR}
 
 
-class FtDriverNode(Node):
+class FtDriverNode(Node, TransportReader):
+
+    read_timeout_s = READ_TIMEOUT_S
+    sample_noun = 'wrench'
 
     def __init__(self, **kwargs) -> None:
         super().__init__('ft_driver', **kwargs)
@@ -102,7 +106,7 @@ class FtDriverNode(Node):
         self._status_lock = threading.Lock()
         self.create_timer(1.0 / p.status_rate_hz, self._on_status_timer)
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._loop, name='ft_reader', daemon=True)
+        self._thread = threading.Thread(target=self._reader_loop, name='ft_reader', daemon=True)
         self._log.info(f'PX6D over {self.transport.describe()} at {p.rate_hz:g} Hz; axes '
                        f"'{self.axes}' -> {p.frame_id}; "
                        f'{"tare at start (probe in the air)" if p.tare_at_start else "no tare"}')
@@ -114,55 +118,25 @@ class FtDriverNode(Node):
         observe_clocks(self.clock_offset, lambda: clock.now().nanoseconds)
 
     # ================================================================== reader thread
-    def _loop(self) -> None:
-        link, transport = self.link, self.transport
-        while not self._stop.is_set():
-            now = time.monotonic_ns()
-            if not link.is_open:
-                if not link.should_open(now):
-                    self._stop.wait(0.01)
-                    continue
-                try:
-                    transport.open()
-                    transport.write(encode_command(CMD_START))
-                except TransportError as exc:
-                    transport.close()
-                    link.open_failed(now, str(exc))
-                    self._log.warn(f'cannot open {transport.describe()}: {exc}; retrying every '
-                                   f'<= {self.params.reconnect_max_s:g} s',
-                                   throttle_duration_sec=5.0)
-                    continue
-                self.parser.reset()
-                self.stamper.reset()
-                self._event(link.opened(now))
-                continue
-            try:
-                if self._tare_request.is_set():
-                    self._tare_request.clear()
-                    self._begin_tare(now)
-                data = transport.read(READ_TIMEOUT_S)
-            except TransportError as exc:
-                self._lose(str(exc))
-                continue
-            t_recv = time.monotonic_ns()
-            try:
-                if data:
-                    self._handle(self.parser.feed(data), t_recv)
-                elif self.tare.running:
-                    self._tare_result(self.tare.poll(t_recv))
-            except TransportError as exc:
-                self._lose(str(exc))
-                continue
-            except Exception as exc:  # contained here: the reader thread must live on
-                if self._stop.is_set() or not self.context.ok():
-                    return
-                self.internal_errors += 1
-                self._log.error(f'{type(exc).__name__}: {exc}; session restarted',
-                                throttle_duration_sec=1.0)
-                self._lose(f'internal error: {exc}')
-                continue
-            if link.timed_out(t_recv):
-                self._lose(f'no valid wrench for {self.params.data_timeout_s:g} s')
+    # (the loop is rus_common.serial_link.TransportReader._reader_loop)
+    def _start_session(self) -> None:
+        self.transport.write(encode_command(CMD_START))
+        self.parser.reset()
+        self.stamper.reset()
+
+    def _before_read(self, now_ns: int) -> None:
+        if self._tare_request.is_set():
+            self._tare_request.clear()
+            self._begin_tare(now_ns)
+
+    def _on_read(self, data: bytes, t_recv_ns: int) -> None:
+        if data:
+            self._handle(self.parser.feed(data), t_recv_ns)
+        elif self.tare.running:
+            self._tare_result(self.tare.poll(t_recv_ns))
+
+    def _link_event(self, event: str | None) -> None:
+        self._event(event)
 
     def _handle(self, frames: list, t_recv: int) -> None:
         n = sum(1 for f in frames if f.command == CMD_DATA)

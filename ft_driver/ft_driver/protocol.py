@@ -51,6 +51,8 @@ import struct
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from rus_common.serial_link import ResyncingParser
+
 SYNC = b'\xaa\x55'
 DEVICE_ID = 0x7F
 CMD_DATA = 0x01
@@ -191,38 +193,20 @@ class ParserStats:
                 + self.nonfinite)
 
 
-class FrameParser:
+class FrameParser(ResyncingParser):
     """Streaming decoder: :meth:`feed` any chunk of the byte stream, get the intact frames.
 
-    Never raises on input bytes; the buffer stays below one frame plus the last chunk.
+    Never raises on input bytes; the buffer stays below one frame plus the last chunk. The
+    buffer and the sync hunt are :class:`rus_common.serial_link.ResyncingParser`'s.
     """
 
-    def __init__(self) -> None:
-        self.stats = ParserStats()
-        self._buf = bytearray()
-        self._skipping = False
-
-    @property
-    def pending_bytes(self) -> int:
-        """Bytes held back, waiting for the rest of a frame."""
-        return len(self._buf)
+    sync = SYNC
+    stats_type = ParserStats
 
     def reset(self) -> None:
         """Forget buffered bytes (a new connection; they are counted as discarded)."""
         self._skip(len(self._buf))
         self._skipping = False
-
-    def reset_stats(self) -> None:
-        self.stats = ParserStats()
-
-    def _skip(self, n: int) -> None:
-        if n <= 0:
-            return
-        if not self._skipping:
-            self.stats.resyncs += 1
-            self._skipping = True
-        self.stats.discarded_bytes += n
-        del self._buf[:n]
 
     def feed(self, data: bytes) -> list[Frame]:
         """Append ``data`` and return every intact frame now complete, in order (DATA frames
@@ -232,13 +216,7 @@ class FrameParser:
         buf = self._buf
         buf += data
         out: list[Frame] = []
-        while True:
-            i = buf.find(SYNC)
-            if i < 0:
-                # Keep a trailing first sync byte: its partner may be in the next chunk.
-                self._skip(len(buf) - 1 if buf.endswith(SYNC[:1]) else len(buf))
-                break
-            self._skip(i)
+        while self._hunt():
             n_buf = len(buf)
             if n_buf > 2 and buf[2] != DEVICE_ID:
                 st.bad_device += 1
@@ -263,8 +241,7 @@ class FrameParser:
                 self._skip(1)
                 continue
             payload = bytes(buf[HEADER_LEN:end])
-            del buf[:end + 1]
-            self._skipping = False
+            self._took(end + 1)
             st.frames += 1
             st.frame_bytes += end + 1
             if cmd == CMD_DATA:

@@ -26,15 +26,8 @@ Console script ``ft_sensor_emulator`` runs one and prints the link path.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import math
 import os
-import shutil
-import sys
-import tempfile
-import threading
 import time
-import tty
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,6 +42,7 @@ from ft_driver.protocol import (
     encode_ack,
     encode_wrench,
 )
+from rus_common.serial_link import PtyDevice, add_replug_arguments, serve
 
 LINK_NAME = 'ttyPX6D0'
 MAX_BEHIND_S = 0.2
@@ -136,103 +130,37 @@ class Faults:
         return out + bytes(body)
 
 
-class SensorEmulator:
-    """The PX6D on a pty. ``start()`` / ``stop()``; ``unplug()`` / ``replug()``; ``stall(s)``;
-    ``load`` and ``faults`` may be changed at any time."""
+class SensorEmulator(PtyDevice):
+    """The PX6D on a pty (:class:`rus_common.serial_link.PtyDevice`). ``start()`` / ``stop()``;
+    ``unplug()`` / ``replug()``; ``stall(s)``; ``load`` and ``faults`` may be changed at any
+    time."""
+
+    link_name = LINK_NAME
+    temp_prefix = 'px6d-'
+    thread_name = 'px6d_emulator'
 
     def __init__(self, config: EmulatorConfig | None = None) -> None:
         self.config = config if config is not None else EmulatorConfig()
-        self._own_dir = None
-        if self.config.link_path:
-            self.link_path = self.config.link_path
-        else:
-            self._own_dir = tempfile.mkdtemp(prefix='px6d-')
-            self.link_path = os.path.join(self._own_dir, LINK_NAME)
+        super().__init__(self.config.link_path)
         self.load: tuple[float, ...] = (0.0,) * 6     # probe frame: what the probe applies
         self.faults = Faults()
-        self.slave_path = ''
         self.frames_sent = 0            # DATA frames generated while streaming (sent or dropped)
         self.bytes_written = 0
         self.overflow_drops = 0         # writes the full pty refused or cut (nobody reading)
-        self.power_ups = 0
         self.commands: list[int] = []   # commands received, in order
         self.parser = FrameParser()     # host -> sensor
         self._rng = np.random.default_rng(self.config.seed)
-        self._lock = threading.Lock()
-        self._master: int | None = None
-        self._slave: int | None = None
         self.model: SensorModel | None = None
         self._stall_until = 0.0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-
-    # ------------------------------------------------------------------ lifecycle
-    @property
-    def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    @property
-    def plugged(self) -> bool:
-        return self._master is not None
 
     @property
     def streaming(self) -> bool:
         return self.model is not None and self.model.streaming
 
-    def start(self) -> SensorEmulator:
-        if self.running:
-            return self
-        self._stop.clear()
-        self.replug()
-        self._thread = threading.Thread(target=self._run, name='px6d_emulator', daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(2.0)
-            self._thread = None
-        self.unplug()
-        if self._own_dir is not None:
-            shutil.rmtree(self._own_dir, ignore_errors=True)
-            self._own_dir = None
-
-    def __enter__(self) -> SensorEmulator:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def unplug(self) -> None:
-        """Close the pty: reads on the slave fail, the link path disappears."""
-        with self._lock:
-            with contextlib.suppress(FileNotFoundError):
-                if os.path.islink(self.link_path):
-                    os.unlink(self.link_path)
-            for fd in (self._master, self._slave):
-                if fd is not None:
-                    with contextlib.suppress(OSError):
-                        os.close(fd)
-            self._master = self._slave = None
-
-    def replug(self) -> None:
-        """A new pty behind the same link; the sensor powers up (no zero, not streaming)."""
-        self.unplug()
-        master, slave = os.openpty()
-        tty.setraw(slave)
-        os.set_blocking(master, False)
-        path = os.ttyname(slave)
-        tmp = f'{self.link_path}.{os.getpid()}.tmp'
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        os.symlink(path, tmp)
-        os.replace(tmp, self.link_path)
-        with self._lock:
-            self._master, self._slave, self.slave_path = master, slave, path
-            self.model = SensorModel(self.config, self._rng)
-            self.parser.reset()
-            self.power_ups += 1
+    def _power_up(self) -> None:
+        """The sensor powers up: no zero, not streaming."""
+        self.model = SensorModel(self.config, self._rng)
+        self.parser.reset()
 
     def stall(self, seconds: float) -> None:
         """Send nothing for ``seconds`` with the port open (a hung sensor)."""
@@ -323,38 +251,14 @@ def main(argv: list[str] | None = None) -> None:
     for name in ('corrupt', 'drop', 'garbage'):
         ap.add_argument(f'--{name}', type=float, default=0.0, metavar='P',
                         help=f'per-frame probability of a {name} fault')
-    ap.add_argument('--unplug-every', type=float, default=0.0, metavar='S',
-                    help='unplug every S seconds (0 = never)')
-    ap.add_argument('--down-for', type=float, default=1.0, metavar='S',
-                    help='stay unplugged this long')
-    ap.add_argument('--duration', type=float, default=0.0, help='exit after S seconds (0 = run)')
+    add_replug_arguments(ap)
     a = ap.parse_args(argv)
     emu = SensorEmulator(EmulatorConfig(rate_hz=a.rate, mount=a.mount, seed=a.seed,
                                         link_path=a.link))
     emu.load = (0.0, 0.0, a.fz, 0.0, 0.0, 0.0)
     emu.faults = Faults(corrupt=a.corrupt, drop=a.drop, garbage=a.garbage)
-    emu.start()
-    print(emu.link_path, flush=True)
-    print(f'# pty slave {emu.slave_path}; {a.rate:g} Hz; ft_driver --ros-args -p '
-          f'device:={emu.link_path}', file=sys.stderr, flush=True)
-    t0 = time.monotonic()
-    next_unplug = t0 + a.unplug_every if a.unplug_every > 0 else math.inf
-    try:
-        while not a.duration or time.monotonic() - t0 < a.duration:
-            time.sleep(0.05)
-            if time.monotonic() >= next_unplug:
-                emu.unplug()
-                print('# unplugged', file=sys.stderr, flush=True)
-                time.sleep(a.down_for)
-                emu.replug()
-                print(f'# replugged: {emu.slave_path}', file=sys.stderr, flush=True)
-                next_unplug = time.monotonic() + a.unplug_every
-    except KeyboardInterrupt:
-        pass
-    finally:
-        emu.stop()
-        if emu.faults.injected:
-            print(f'# injected {emu.faults.injected}', file=sys.stderr)
+    serve(emu, a, lambda: f'# pty slave {emu.slave_path}; {a.rate:g} Hz; ft_driver '
+                          f'--ros-args -p device:={emu.link_path}')
 
 
 if __name__ == '__main__':

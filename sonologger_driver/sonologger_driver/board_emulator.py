@@ -22,19 +22,14 @@ Console script ``sonologger_board_emulator`` runs one and prints the link path.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
-import shutil
-import sys
-import tempfile
-import threading
 import time
-import tty
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from rus_common.serial_link import PtyDevice, add_replug_arguments, serve
 from sonologger_driver.protocol import (
     DEVICE_TIME_MOD,
     SEQ_MOD,
@@ -200,96 +195,30 @@ class Faults:
         return bytes(out)
 
 
-class BoardEmulator:
-    """The board on a pty. ``start()`` / ``stop()``; ``unplug()`` / ``replug()``; ``faults``
-    may be changed at any time. Thread-safe for those calls."""
+class BoardEmulator(PtyDevice):
+    """The board on a pty (:class:`rus_common.serial_link.PtyDevice`). ``start()`` / ``stop()``;
+    ``unplug()`` / ``replug()``; ``faults`` may be changed at any time. Thread-safe for those
+    calls."""
+
+    link_name = LINK_NAME
+    temp_prefix = 'sonologger-'
+    thread_name = 'sonologger_board'
 
     def __init__(self, config: EmulatorConfig | None = None) -> None:
         self.config = config if config is not None else EmulatorConfig()
-        self._own_dir = None
-        if self.config.link_path:
-            self.link_path = self.config.link_path
-        else:
-            self._own_dir = tempfile.mkdtemp(prefix='sonologger-')
-            self.link_path = os.path.join(self._own_dir, LINK_NAME)
+        super().__init__(self.config.link_path)
         self.faults = Faults()
-        self.slave_path = ''
         self.frames_written = 0      # frames generated while plugged (sent or dropped)
         self.bytes_written = 0
         self.overflow_drops = 0      # frames dropped because nobody read and the pty was full
-        self.power_ups = 0
         self._rng = np.random.default_rng(self.config.seed)
-        self._lock = threading.Lock()
-        self._master: int | None = None
-        self._slave: int | None = None
         self._board: BoardModel | None = None
         self._k = 0
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
 
-    # ------------------------------------------------------------------ lifecycle
-    @property
-    def running(self) -> bool:
-        return self._thread is not None and self._thread.is_alive()
-
-    @property
-    def plugged(self) -> bool:
-        return self._master is not None
-
-    def start(self) -> BoardEmulator:
-        if self.running:
-            return self
-        self._stop.clear()
-        self.replug()
-        self._thread = threading.Thread(target=self._run, name='sonologger_board', daemon=True)
-        self._thread.start()
-        return self
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(2.0)
-            self._thread = None
-        self.unplug()
-        if self._own_dir is not None:
-            shutil.rmtree(self._own_dir, ignore_errors=True)
-            self._own_dir = None
-
-    def __enter__(self) -> BoardEmulator:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()
-
-    def unplug(self) -> None:
-        """Close the pty: reads on the slave fail, the link path disappears."""
-        with self._lock:
-            with contextlib.suppress(FileNotFoundError):
-                if os.path.islink(self.link_path):
-                    os.unlink(self.link_path)
-            for fd in (self._master, self._slave):
-                if fd is not None:
-                    with contextlib.suppress(OSError):
-                        os.close(fd)
-            self._master = self._slave = None
-
-    def replug(self) -> None:
-        """A new pty behind the same link; the board powers up again (sequence 0, clock reset)."""
-        self.unplug()
-        master, slave = os.openpty()
-        tty.setraw(slave)               # no line discipline: bytes pass as they are
-        os.set_blocking(master, False)
-        path = os.ttyname(slave)
-        tmp = f'{self.link_path}.{os.getpid()}.tmp'
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        os.symlink(path, tmp)
-        os.replace(tmp, self.link_path)
-        with self._lock:
-            self._master, self._slave, self.slave_path = master, slave, path
-            self._board = BoardModel(self.config, self._rng)
-            self._k = 0
-            self.power_ups += 1
+    def _power_up(self) -> None:
+        """Like a board that lost power: sequence 0, the device clock reset."""
+        self._board = BoardModel(self.config, self._rng)
+        self._k = 0
 
     # ------------------------------------------------------------------ writer
     def _run(self) -> None:
@@ -332,38 +261,15 @@ def main(argv: list[str] | None = None) -> None:
     for name in ('corrupt', 'truncate', 'garbage', 'shuffle', 'duplicate', 'drop'):
         ap.add_argument(f'--{name}', type=float, default=0.0, metavar='P',
                         help=f'per-frame probability of a {name} fault')
-    ap.add_argument('--unplug-every', type=float, default=0.0, metavar='S',
-                    help='unplug every S seconds (0 = never)')
-    ap.add_argument('--down-for', type=float, default=1.0, metavar='S',
-                    help='stay unplugged this long')
-    ap.add_argument('--duration', type=float, default=0.0, help='exit after S seconds (0 = run)')
+    add_replug_arguments(ap)
     a = ap.parse_args(argv)
     emu = BoardEmulator(EmulatorConfig(rate_hz=a.rate, seed=a.seed, link_path=a.link,
                                        motion=MotionModel(profile=a.profile)))
     emu.faults = Faults(corrupt=a.corrupt, truncate=a.truncate, garbage=a.garbage,
                         shuffle=a.shuffle, duplicate=a.duplicate, drop=a.drop)
-    emu.start()
-    print(emu.link_path, flush=True)
-    print(f'# pty slave {emu.slave_path}; {a.rate:g} Hz, profile {a.profile}; '
-          f'sonologger_driver --ros-args -p device:={emu.link_path}', file=sys.stderr, flush=True)
-    t0 = time.monotonic()
-    next_unplug = t0 + a.unplug_every if a.unplug_every > 0 else math.inf
-    try:
-        while not a.duration or time.monotonic() - t0 < a.duration:
-            time.sleep(0.05)
-            if time.monotonic() >= next_unplug:
-                emu.unplug()
-                print('# unplugged', file=sys.stderr, flush=True)
-                time.sleep(a.down_for)
-                emu.replug()
-                print(f'# replugged: {emu.slave_path}', file=sys.stderr, flush=True)
-                next_unplug = time.monotonic() + a.unplug_every
-    except KeyboardInterrupt:
-        pass
-    finally:
-        emu.stop()
-        if emu.faults.injected:
-            print(f'# injected {emu.faults.injected}', file=sys.stderr)
+    serve(emu, a, lambda: f'# pty slave {emu.slave_path}; {a.rate:g} Hz, profile '
+                          f'{a.profile}; sonologger_driver --ros-args -p '
+                          f'device:={emu.link_path}')
 
 
 if __name__ == '__main__':

@@ -38,6 +38,7 @@ from rus_common.images import mono8_image
 from rus_common.link import LinkMonitor
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
+from rus_common.serial_link import TransportReader
 from rus_common.stamps import ClockOffset, TopicStamps, observe_clocks
 from sonologger_driver.board_emulator import EmulatorConfig
 from sonologger_driver.clock import HostClockMapper
@@ -51,7 +52,7 @@ from sonologger_driver.frame_sources import (
 from sonologger_driver.fusion import Fusion6
 from sonologger_driver.imu import ImuPipeline, ImuReading
 from sonologger_driver.params import FRAME_SOURCE_NONE, SonologgerParams
-from sonologger_driver.transports import TransportConfig, TransportError, make_transport
+from sonologger_driver.transports import TransportConfig, make_transport
 
 READ_TIMEOUT_S = 0.02
 FRAME_STALL_S = 5.0
@@ -61,7 +62,11 @@ LEVELS = {linkstate.CONNECTED: DiagnosticStatus.OK, linkstate.RECONNECTED: Diagn
 ENDED = 'ended'
 
 
-class SonologgerDriverNode(Node):
+class SonologgerDriverNode(Node, TransportReader):
+
+    read_timeout_s = READ_TIMEOUT_S
+    log_prefix = 'IMU: '
+    sample_noun = 'IMU sample'
 
     def __init__(self, **kwargs) -> None:
         super().__init__('sonologger_driver', **kwargs)
@@ -113,7 +118,7 @@ class SonologgerDriverNode(Node):
         self.create_timer(1.0 / p.status_rate_hz, self._on_status_timer)
 
         self._stop = threading.Event()
-        self._threads = [threading.Thread(target=self._imu_loop, name='sonologger_imu',
+        self._threads = [threading.Thread(target=self._reader_loop, name='sonologger_imu',
                                           daemon=True)]
         if self.source is not None:
             self._threads.append(threading.Thread(target=self._frame_loop,
@@ -135,46 +140,17 @@ class SonologgerDriverNode(Node):
                     clock_type=self.get_clock().clock_type).to_msg()
 
     # ================================================================== IMU reader thread
-    def _imu_loop(self) -> None:
-        link, transport = self.link, self.transport
-        while not self._stop.is_set():
-            now = time.monotonic_ns()
-            if not link.is_open:
-                if not link.should_open(now):
-                    self._stop.wait(0.01)
-                    continue
-                try:
-                    transport.open()
-                except TransportError as exc:
-                    link.open_failed(now, str(exc))
-                    self._log.warn(f'IMU: cannot open {transport.describe()}: {exc}; retrying '
-                                   f'every <= {self.params.reconnect_max_s:g} s',
-                                   throttle_duration_sec=5.0)
-                    continue
-                self._event(link.opened(now), 'imu')
-                continue
-            try:
-                data = transport.read(READ_TIMEOUT_S)
-            except TransportError as exc:
-                self._lose(str(exc))
-                continue
-            t_recv = time.monotonic_ns()
-            if data:
-                try:
-                    readings = self.pipeline.feed(data, t_recv)
-                    if readings:
-                        self._publish_imu(readings)
-                        self._event(link.data(t_recv), 'imu')
-                except Exception as exc:  # contained here: the reader thread must live on
-                    if self._stop.is_set() or not self.context.ok():
-                        return                      # shutting down under the thread
-                    self.internal_errors += 1
-                    self._log.error(f'IMU: {type(exc).__name__}: {exc}; session restarted',
-                                    throttle_duration_sec=1.0)
-                    self._lose(f'internal error: {exc}')
-                    continue
-            if link.timed_out(t_recv):
-                self._lose(f'no valid IMU sample for {self.params.data_timeout_s:g} s')
+    # (the loop is rus_common.serial_link.TransportReader._reader_loop)
+    def _on_read(self, data: bytes, t_recv_ns: int) -> None:
+        if not data:
+            return
+        readings = self.pipeline.feed(data, t_recv_ns)
+        if readings:
+            self._publish_imu(readings)
+            self._event(self.link.data(t_recv_ns), 'imu')
+
+    def _link_event(self, event: str | None) -> None:
+        self._event(event, 'imu')
 
     def _lose(self, why: str) -> None:
         self.transport.close()

@@ -42,6 +42,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rus_common.serial_link import ResyncingParser
+
 SYNC = b'\xa5\x5a'
 FRAME_TYPE_IMU6_V1 = 0x01
 FRAME_LEN = 23
@@ -146,23 +148,20 @@ class ParserStats:
         return dataclasses.asdict(self)
 
 
-class FrameParser:
+class FrameParser(ResyncingParser):
     """Streaming decoder: :meth:`feed` any chunk of the byte stream, get the intact samples.
 
     Never raises on input bytes. The internal buffer stays below one frame plus the last chunk.
+    The buffer and the sync hunt are :class:`rus_common.serial_link.ResyncingParser`'s.
     """
 
+    sync = SYNC
+    stats_type = ParserStats
+
     def __init__(self) -> None:
-        self.stats = ParserStats()
-        self._buf = bytearray()
+        super().__init__()
         self._last_seq: int | None = None
         self._behind: list[int] = []        # consecutive frames behind _last_seq (restart test)
-        self._skipping = False              # inside a run of skipped bytes (one resync per run)
-
-    @property
-    def pending_bytes(self) -> int:
-        """Bytes held back, waiting for the rest of a frame."""
-        return len(self._buf)
 
     def reset(self) -> None:
         """Forget buffered bytes and the sequence (a new connection); counters are kept."""
@@ -171,18 +170,6 @@ class FrameParser:
         self._behind = []
         self._skipping = False
 
-    def reset_stats(self) -> None:
-        self.stats = ParserStats()
-
-    def _skip(self, n: int) -> None:
-        if n <= 0:
-            return
-        if not self._skipping:
-            self.stats.resyncs += 1
-            self._skipping = True
-        self.stats.discarded_bytes += n
-        del self._buf[:n]
-
     def feed(self, data: bytes) -> list[ImuSample]:
         """Append ``data`` and return the samples of every intact frame now complete."""
         st = self.stats
@@ -190,13 +177,7 @@ class FrameParser:
         buf = self._buf
         buf += data
         out: list[ImuSample] = []
-        while True:
-            i = buf.find(SYNC)
-            if i < 0:
-                # Keep a trailing first sync byte: its partner may be in the next chunk.
-                self._skip(len(buf) - 1 if buf.endswith(SYNC[:1]) else len(buf))
-                break
-            self._skip(i)
+        while self._hunt():
             if len(buf) < FRAME_LEN:
                 if len(buf) > 2 and buf[2] != FRAME_TYPE_IMU6_V1:
                     st.bad_type += 1     # cannot be a frame; do not wait for the rest
@@ -215,8 +196,7 @@ class FrameParser:
                 st.bad_type += 1
                 self._skip(1)
                 continue
-            del buf[:FRAME_LEN]
-            self._skipping = False
+            self._took(FRAME_LEN)
             st.frames += 1
             sample = _sample(_BODY.unpack(body))
             if self._accept(sample.seq):

@@ -7,7 +7,8 @@
 
 A transport is opened, read with a timeout and closed, repeatedly: the node re-opens it after an
 unplug. :meth:`Transport.read` returns ``b''`` when nothing arrived in time and raises
-:class:`TransportError` when the link is gone (read error, hang-up, device removed).
+:class:`TransportError` when the link is gone (read error, hang-up, device removed). The
+interface, the pyserial port and the emulator transport are :mod:`rus_common.serial_link`'s.
 """
 
 from __future__ import annotations
@@ -15,12 +16,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from rus_common import serial_link
 from rus_common.registry import Registry
+from rus_common.serial_link import Transport, TransportError
 from sonologger_driver.board_emulator import BoardEmulator, EmulatorConfig
 
-
-class TransportError(OSError):
-    """The link failed (open refused, device gone, read error)."""
+__all__ = ['TRANSPORTS', 'PtyEmulatorTransport', 'SerialTransport', 'Transport', 'TransportConfig',
+           'TransportError', 'make_transport']
 
 
 @dataclass(frozen=True)
@@ -33,28 +35,6 @@ class TransportConfig:
     emulator: EmulatorConfig = field(default_factory=EmulatorConfig)
 
 
-class Transport:
-    """The interface. ``open`` / ``read`` / ``close`` may be called again after a failure;
-    ``shutdown`` releases everything for good."""
-
-    name = ''
-
-    def open(self) -> None:
-        raise NotImplementedError
-
-    def read(self, timeout_s: float) -> bytes:
-        raise NotImplementedError
-
-    def close(self) -> None:
-        raise NotImplementedError
-
-    def describe(self) -> str:
-        return self.name
-
-    def shutdown(self) -> None:
-        self.close()
-
-
 TRANSPORTS: Registry[Callable[[TransportConfig], Transport]] = Registry(
     'transport', 'sonologger_driver.transports')
 
@@ -65,74 +45,22 @@ def make_transport(name: str, config: TransportConfig) -> Transport:
 
 
 @TRANSPORTS.register('serial')
-class SerialTransport(Transport):
-    """pyserial, 8N1, no flow control, exclusive (flock) so two readers cannot split the stream.
-    Input that queued while nobody read (stale samples) is flushed at every open."""
+class SerialTransport(serial_link.SerialPort):
+    """:class:`rus_common.serial_link.SerialPort` on ``config.device``."""
 
     def __init__(self, config: TransportConfig) -> None:
-        self.device = config.device
-        self.baudrate = config.baudrate
-        self._port = None
-
-    def open(self) -> None:
-        import serial
-
-        self.close()
-        try:
-            port = serial.Serial(self.device, self.baudrate, timeout=0.05, exclusive=True)
-            port.reset_input_buffer()
-        except (serial.SerialException, OSError, ValueError) as exc:
-            raise TransportError(f'{self.device}: {exc}') from exc
-        self._port = port
-
-    def read(self, timeout_s: float) -> bytes:
-        import serial
-
-        port = self._port
-        if port is None:
-            raise TransportError(f'{self.device}: not open')
-        try:
-            port.timeout = timeout_s
-            return port.read(max(1, port.in_waiting))
-        except (serial.SerialException, OSError) as exc:
-            raise TransportError(f'{self.device}: {exc}') from exc
-
-    def close(self) -> None:
-        port, self._port = self._port, None
-        if port is not None:
-            try:
-                port.close()
-            except OSError:
-                pass             # closing a port whose device vanished
-
-    def describe(self) -> str:
-        return f'serial {self.device} @ {self.baudrate} baud'
+        super().__init__(config.device, config.baudrate, timeout_s=0.05)
 
 
 @TRANSPORTS.register('pty_emulator')
-class PtyEmulatorTransport(Transport):
+class PtyEmulatorTransport(serial_link.PtyEmulatorTransport):
     """An in-process board emulator on a pty, read with :class:`SerialTransport`. ``emulator``
     is exposed for fault injection (``unplug()``, ``replug()``, ``faults``)."""
 
     def __init__(self, config: TransportConfig) -> None:
-        self.emulator = BoardEmulator(config.emulator)
-        self._serial = SerialTransport(TransportConfig(device=self.emulator.link_path,
-                                                       baudrate=config.baudrate))
-
-    def open(self) -> None:
-        if not self.emulator.running:
-            self.emulator.start()
-        self._serial.open()
-
-    def read(self, timeout_s: float) -> bytes:
-        return self._serial.read(timeout_s)
-
-    def close(self) -> None:
-        self._serial.close()
+        emulator = BoardEmulator(config.emulator)
+        super().__init__(emulator, SerialTransport(TransportConfig(device=emulator.link_path,
+                                                                   baudrate=config.baudrate)))
 
     def describe(self) -> str:
-        return f'pty emulator {self.emulator.link_path} ({self.emulator.config.profile})'
-
-    def shutdown(self) -> None:
-        self.close()
-        self.emulator.stop()
+        return f'{super().describe()} ({self.emulator.config.profile})'
