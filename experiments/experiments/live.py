@@ -263,9 +263,14 @@ class LiveBench:
         sel = t >= t[-1] - int(window_s * 1e9)
         return float(f[sel].mean())
 
-    def wait_settled(self, target_n: float, band_n: float = 0.05, stable_s: float = 2.0,
+    def wait_settled(self, target_n: float, band_n: float = 0.08, stable_s: float = 2.0,
                      timeout_s: float = 120.0) -> float:
-        """Until the 1 s mean |F| stays within band of target for stable_s; returns seconds."""
+        """Until the 1 s mean |F| stays within band of target for stable_s; returns seconds.
+
+        The band is wider than the admittance dead band (0.05 N): inside the dead band the loop
+        stops, the tissue creeps, and the 1 s mean can sit just outside 0.05 N for minutes while
+        v_z = e / B_z corrects at tens of um/s (seen at 4 N: 3.943 N after 150 s). Settling only
+        starts a recording; what the experiments report is measured over the hold after it."""
         t0 = time.monotonic()
         since = None
         while time.monotonic() - t0 < timeout_s:
