@@ -15,6 +15,7 @@ from rus_common import qos
 from rus_common.messages import twist_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
+from rus_common.pending import take_pending
 from rus_interfaces.msg import SafetyState
 from safety_supervisor.params import SupervisorParams
 from safety_supervisor.supervisor import Level, Output, SafetySupervisor
@@ -42,17 +43,21 @@ class SafetySupervisorNode(Node):
                     f'{topic}: publisher with incompatible QoS (policy {e.last_policy_kind}); '
                     'its messages are not received, use rus_common.qos'))
 
+        # The commands' callbacks only record; the wrench's evaluates the rules at once. Created
+        # first, the commands are taken first when the executor wakes to several ready inputs.
+        self._commands = (
+            self.create_subscription(
+                TwistStamped, 'dimc/cmd_twist', self._on_dimc,
+                qos.command(max(p.dimc_timeout_s, qos.DIMC_CMD_PERIOD_S)),
+                event_callbacks=events('dimc/cmd_twist')),
+            self.create_subscription(
+                TwistStamped, 'force/cmd_vz', self._on_force_cmd,
+                qos.command(max(p.admittance_timeout_s, qos.FORCE_CMD_PERIOD_S)),
+                event_callbacks=events('force/cmd_vz')))
         # The wrench is best effort without a deadline: its staleness is the core's timestamp rule.
-        self.create_subscription(WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor(),
-                                 event_callbacks=events('ft/wrench', deadline=False))
-        self.create_subscription(
-            TwistStamped, 'dimc/cmd_twist', self._on_dimc,
-            qos.command(max(p.dimc_timeout_s, qos.DIMC_CMD_PERIOD_S)),
-            event_callbacks=events('dimc/cmd_twist'))
-        self.create_subscription(
-            TwistStamped, 'force/cmd_vz', self._on_force_cmd,
-            qos.command(max(p.admittance_timeout_s, qos.FORCE_CMD_PERIOD_S)),
-            event_callbacks=events('force/cmd_vz'))
+        self._wrench_sub = self.create_subscription(
+            WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor(),
+            event_callbacks=events('ft/wrench', deadline=False))
         self.tick_timer = self.create_timer(1.0 / p.rate_hz, self._tick)
         self.create_timer(1.0 / p.state_rate_hz, self._heartbeat)
         self._publish_state(self._out, force=True)
@@ -76,6 +81,7 @@ class SafetySupervisorNode(Node):
         if not self._frame_ok(msg.header.frame_id, 'ft/wrench'):
             return
         f = msg.wrench.force
+        take_pending(self._commands)      # commands that arrived before this wrench count
         out = self.core.on_wrench((f.x, f.y, f.z), self._now())
         if out is not None:
             self._publish(out)
@@ -90,6 +96,10 @@ class SafetySupervisorNode(Node):
             self.core.on_force_cmd(msg.twist.linear.z, self._now())
 
     def _tick(self) -> None:
+        # Inputs that arrived while this process was not scheduled come first: rclpy runs an
+        # overdue timer before the ready subscriptions (rus_common.pending).
+        take_pending(self._commands)
+        take_pending((self._wrench_sub,))
         self._publish(self.core.step(self._now()))
 
     def _heartbeat(self) -> None:

@@ -12,6 +12,7 @@ from rus_common import qos
 from rus_common.params import ConfigError
 from rus_interfaces.msg import SafetyState
 from safety_supervisor.node import SafetySupervisorNode
+from safety_supervisor.supervisor import Level
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config' / 'safety_supervisor.yaml'
 
@@ -104,3 +105,45 @@ def test_thresholds_cannot_change_at_run_time(graph) -> None:
     result = node.set_parameters([Parameter('retreat_force_n', value=4.0)])[0]
     assert not result.successful
     assert node.params.retreat_force_n == 5.0
+
+
+def test_an_overdue_tick_judges_the_inputs_that_arrived_while_the_process_was_not_scheduled(
+        graph, spin) -> None:
+    """rclpy runs a ready timer before the ready subscriptions. After the process was not
+    scheduled for longer than the wrench timeout, the overdue tick must first take the wrenches
+    and commands that arrived meanwhile, or it retreats for wrench_stale with a fresh wrench
+    queued (rus_common.pending); a stream that really stopped still goes stale."""
+    import time
+    node, probe, ex = graph
+    states = []
+    probe.create_subscription(SafetyState, 'safety/state', states.append, qos.latched_state())
+    wrench = probe.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
+    force = probe.create_publisher(TwistStamped, 'force/cmd_vz',
+                                   qos.command(qos.FORCE_CMD_PERIOD_S))
+    assert spin(ex, lambda: min(wrench.get_subscription_count(),
+                                force.get_subscription_count()) > 0, 5.0)
+
+    def feed() -> None:
+        wrench.publish(_wrench(2.0))
+        force.publish(_twist(vz=0.0001))
+
+    assert spin(ex, lambda: (feed(), bool(states) and states[-1].level == SafetyState.OK)[1],
+                5.0)
+    timeout_s = node.params.wrench_timeout_s
+    for _ in range(5):
+        # The executor does not run for twice the wrench timeout (and the admittance's); the
+        # inputs keep arriving (DDS queues them), the last ones just before the executor wakes.
+        end = time.monotonic() + 2 * timeout_s
+        while time.monotonic() < end:
+            feed()
+            time.sleep(0.005)
+        feed()
+        time.sleep(0.002)
+        ex.spin_once(timeout_sec=0.0)          # the overdue tick is the first ready callback
+        assert (node.core.retreat_count, node._out.level) == (0, Level.OK), node._out
+        spin(ex, lambda: (feed(), False)[1], 0.1)
+    assert node.core.retreat_count == 0
+    assert all(s.level == SafetyState.OK for s in states[-3:]), states[-3:]
+    # A stream that stops is still stale at its timeout.
+    assert spin(ex, lambda: any(s.reason == 'wrench_stale' for s in states),
+                5 * timeout_s + 1.0)
