@@ -15,6 +15,7 @@
   <exec_depend>dimc_controller</exec_depend>
   <exec_depend>force_admittance</exec_depend>
   <exec_depend>fr5_bridge</exec_depend>
+  <exec_depend>ft_driver</exec_depend>
   <exec_depend>fr5_emulator</exec_depend>
   <exec_depend>rus_bag</exec_depend>
   <exec_depend>rus_common</exec_depend>

@@ -24,7 +24,6 @@ EDGE = {
     'rus_bag.qos_meta': 'rclpy QoS profiles to and from rosbag2 metadata',
     'safety_supervisor.ramp_demo': 'a demo publisher node',
     'experiments.live': 'drives the live graph over DDS',
-    'experiments.force_bench': 'via experiments.live',
     'experiments.live_agreement': 'starts the live graph (via experiments.live)',
     'experiments.console': 'a console node',
     'experiments.episode_bag': "writes a lockstep episode as the live graph's messages",

@@ -4,24 +4,24 @@ fr5_bridge, force_admittance and safety_supervisor over DDS.
 1. The force-bench demo (scripts/force_demo): from 5 mm above the pad, the stack brings the
    probe into contact and holds 3 N (force_console exits 0 once the 1 s mean stays in the
    dead band).
-2. The shortened force-bench experiments (Table I, syringe loop on/off, safety run) write their
-   tables, CSVs and figures, and their numbers say what the paper's say.
+2. The force-bench experiments' bench: one Table I hold and one syringe injection on the live
+   stack (experiments.live.LiveBench) agree with the same session on the lockstep bench that
+   ``force_experiments`` uses by default.
 """
 
 from __future__ import annotations
 
-import csv
 import subprocess
-import sys
-import time
-from pathlib import Path
 
+import numpy as np
 import pytest
 
-from experiments.live import free_port_overrides
+from experiments.analysis import HoldStats, event_stats, hold_stats
+from experiments.live import LiveBench, free_port_overrides
+from experiments.lockstep_bench import LockstepBench
 
 pytestmark = pytest.mark.graph
-ROOT = Path(__file__).resolve().parents[1]
+HOLD_S = 12.0
 
 
 @pytest.mark.timeout(300)
@@ -43,41 +43,42 @@ def test_force_demo_brings_probe_into_contact_and_holds_3n(start_stack):
     assert contact == pytest.approx(3.0, abs=0.25)
 
 
-def read_csv(path: Path) -> list[dict]:
-    with open(path, encoding='utf-8') as f:
-        return list(csv.DictReader(f))
+def one_hold_and_injection(bench) -> tuple[HoldStats, float, float]:
+    """What force_experiments does on any bench: settle at 1 N, hold, then one injection."""
+    bench.wait_ready()
+    bench.set_admittance(force_target_n=1.0, enabled=True)
+    bench.wait_settled(1.0, timeout_s=150.0)
+    start = bench.now_ns()
+    bench.sleep(HOLD_S)
+    end = bench.now_ns()
+    a = bench.arrays(start)
+    hold = hold_stats(a['force_t'], a['force_n'], 1.0, start, end)
+    t = bench.syringe(40.0, 1.0)
+    bench.sleep(6.0)
+    e = event_stats(*(bench.arrays(start)[k] for k in ('force_t', 'force_n', 'tcp_t', 'tcp_z')),
+                    t, 40.0, window_s=5.5)
+    return hold, e.peak_n, e.travel_mm
 
 
-@pytest.mark.timeout(900)
-def test_force_experiments_short(tmp_path):
-    out = tmp_path / 'results'
-    t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, '-m', 'experiments.force_bench', 'table1',
-                           'syringe', 'safety', '--short', '--out', str(out)],
-                          capture_output=True, text=True, timeout=900, cwd=ROOT)
-    assert proc.returncode == 0, proc.stderr[-4000:]
-    for name in ('table1_force_hold', 'syringe_loop_on_off', 'safety_retreat'):
-        for ext in ('md', 'csv', 'png'):
-            assert (out / f'{name}.{ext}').stat().st_size > 100, f'{name}.{ext}'
-    pooled = [r for r in read_csv(out / 'table1_force_hold.csv') if r['session'] == 'pooled']
-    assert [float(r['target_n']) for r in pooled] == [1.0, 3.0]
-    for r in pooled:
-        assert abs(float(r['mean_error_n'])) <= 0.05, r       # inside the dead band
-        assert float(r['sd_n']) < 0.06, r
-        assert float(r['in_band_pct']) > 50.0, r
-    events = read_csv(out / 'syringe_loop_on_off.csv')
-
-    def mean(cond: str, key: str) -> float:
-        vals = [float(e[key]) for e in events if e['condition'] == cond]
-        return sum(vals) / len(vals)
-    assert mean('on', 'peak_n') > 0.4 and mean('off', 'peak_n') > 0.4   # the surface moved
-    assert mean('on', 'travel_mm') > 5 * mean('off', 'travel_mm')        # only the loop moves
-    assert mean('on', 'return_rate_n_s') > mean('off', 'return_rate_n_s')
-    injections = read_csv(out / 'safety_retreat.csv')
-    assert any(r['passed_5n'] == 'True' for r in injections), injections
-    for r in injections:
-        if r['passed_5n'] == 'True':
-            assert r['retreat_fired'] == 'True', r
-            assert float(r['to_below_4_5n_s']) < 3.0, r
-        assert float(r['peak_n']) < 7.0, r
-    print(f'short force experiments: {time.monotonic() - t0:.0f} s')
+@pytest.mark.timeout(400)
+def test_the_lockstep_bench_agrees_with_the_live_stack_on_a_hold_and_an_injection(tmp_path):
+    """force_experiments runs on the lockstep bench by default (experiments/test/
+    test_force_bench.py); here the same session on the live sim_force stack (LiveBench: the
+    processes over DDS and TCP, in real time) gives the same statistics within what transport
+    timing and noise can move."""
+    with LiveBench(seed=101, log_dir=tmp_path / 'live') as bench:
+        live, live_peak, live_travel = one_hold_and_injection(bench)
+        stamps = bench.arrays()['force_t']
+        retreats = [r for _, level, r in bench.safety_log() if level == 2]
+    with LockstepBench(seed=101) as bench:
+        lock, lock_peak, lock_travel = one_hold_and_injection(bench)
+    gap_ms = float(np.diff(stamps).max()) / 1e6
+    summary = (f'live: {live}, peak {live_peak:.3f} N, travel {live_travel:.3f} mm, '
+               f'retreats {retreats}, largest ft/wrench stamp gap {gap_ms:.0f} ms; '
+               f'lockstep: {lock}, peak {lock_peak:.3f} N, travel {lock_travel:.3f} mm')
+    print(summary)
+    assert live.n > 0.8 * lock.n, summary                      # ft/wrench at about 125 Hz
+    assert abs(live.mean_error_n - lock.mean_error_n) < 0.03, summary
+    assert 0.7 < live.sd_n / lock.sd_n < 1.5, summary
+    assert abs(live_peak - lock_peak) < 0.25 * lock_peak, summary
+    assert lock_travel > 0.05 and abs(live_travel - lock_travel) < 0.5 * lock_travel, summary

@@ -18,7 +18,6 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +28,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from experiments.bench import Bench, BenchError, Recording
 from rus_common import qos
 from rus_common.params import parameter_messages
 from rus_interfaces.msg import RobotStatus, SafetyState, SyringeCommand
@@ -44,27 +44,6 @@ def _die_with_parent() -> None:
         import ctypes
         PR_SET_PDEATHSIG = 1
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-class BenchError(RuntimeError):
-    """The live stack did not come up or did not do what an experiment needs."""
-
-
-@dataclass
-class Recording:
-    """Append-only samples; arrays on demand. Times are node-clock nanoseconds."""
-
-    force_t: list[int] = field(default_factory=list)
-    force_n: list[float] = field(default_factory=list)
-    tcp_t: list[int] = field(default_factory=list)
-    tcp_z: list[float] = field(default_factory=list)
-    safety: list[tuple[int, int, str]] = field(default_factory=list)
-
-    def arrays(self, since_ns: int = 0) -> dict[str, np.ndarray]:
-        ft, f = np.array(self.force_t, dtype=np.int64), np.array(self.force_n)
-        tt, z = np.array(self.tcp_t, dtype=np.int64), np.array(self.tcp_z)
-        a, b = ft >= since_ns, tt >= since_ns
-        return {'force_t': ft[a], 'force_n': f[a], 'tcp_t': tt[b], 'tcp_z': z[b]}
 
 
 class _Driver(Node):
@@ -135,7 +114,7 @@ def free_port_overrides(sim: str = 'phantom_sim', bridge: bool = True) -> list[s
     return out
 
 
-class LiveBench:
+class LiveBench(Bench):
     """One session: the sim_force stack with a world seed (on free ports), and the recording
     driver."""
 
@@ -254,36 +233,12 @@ class LiveBench:
         self.driver.syringe_pub.publish(msg)
         return t
 
-    def mean_force(self, window_s: float = 1.0) -> float:
+    def recent_force(self, window_s: float) -> tuple[np.ndarray, np.ndarray]:
         with self.driver.lock:
             t = np.array(self.driver.rec.force_t[-5000:], dtype=np.int64)
             f = np.array(self.driver.rec.force_n[-5000:])
-        if t.size == 0:
-            return math.nan
-        sel = t >= t[-1] - int(window_s * 1e9)
-        return float(f[sel].mean())
-
-    def wait_settled(self, target_n: float, band_n: float = 0.08, stable_s: float = 2.0,
-                     timeout_s: float = 120.0) -> float:
-        """Until the 1 s mean |F| stays within band of target for stable_s; returns seconds.
-
-        The band is wider than the admittance dead band (0.05 N): inside the dead band the loop
-        stops, the tissue creeps, and the 1 s mean can sit just outside 0.05 N for minutes while
-        v_z = e / B_z corrects at tens of um/s (seen at 4 N: 3.943 N after 150 s). Settling only
-        starts a recording; what the experiments report is measured over the hold after it."""
-        t0 = time.monotonic()
-        since = None
-        while time.monotonic() - t0 < timeout_s:
-            self.sleep(0.1)
-            m = self.mean_force(1.0)
-            if math.isfinite(m) and abs(m - target_n) <= band_n:
-                since = since or time.monotonic()
-                if time.monotonic() - since >= stable_s:
-                    return time.monotonic() - t0
-            else:
-                since = None
-        raise BenchError(f'|F| did not settle at {target_n} N within {timeout_s:g} s '
-                         f'(1 s mean {self.mean_force(1.0):.3f} N)')
+        sel = t >= (t[-1] - int(window_s * 1e9) if t.size else 0)
+        return t[sel], f[sel]
 
     def arrays(self, since_ns: int = 0) -> dict[str, np.ndarray]:
         with self.driver.lock:

@@ -13,6 +13,13 @@ The same cores as the live graph, stepped on one simulated clock (int ns):
       └ every control period (100 ms): the commander (DIMC, the self-probe, or nothing) → its
         twist → supervisor.on_dimc
 
+With ``RigConfig(wrench_source='sensor')`` the wrench comes from the F/T sensor on its own link,
+as on the paper's cart (a PX6D read by ``ft_driver`` at 1 kHz): every ``1 / sensor_rate_hz`` the
+world's raw sample in the sensor frame goes through ft_driver's cores (``AxisMap``, the host
+``Tare`` taken in the air at activation) and the payload's weight is removed at the newest TCP
+orientation; force_admittance and the supervisor's ``on_wrench`` then run per sample, as their
+nodes run per message. The supervisor's tick, the pose and the servo stay on the 8 ms period.
+
 What the live graph adds is transport: DDS between processes and TCP to the emulator. The
 activation, tare and ServoCart calls are the bridge's own (``fr5_bridge.session``), dispatched
 straight into the controller. Ground truth (exact mask, true contact force) is recorded beside
@@ -94,15 +101,31 @@ class RigParams:
 class RigConfig:
     world: WorldConfig = field(default_factory=lambda: WorldConfig(scene='bladder_phantom'))
     frame_period_s: float = 0.1
+    """B-mode frame period; 0: no frames and no perception (the force bench has no image)."""
     control_period_s: float = 0.1
     features_latency_s: float = 0.03     # about the perception node's frame -> features time
     control_phase_s: float = 0.05        # control ticks fall between frames, as in the graph
+    wrench_source: str = 'controller'
+    """'controller': ``ft_sensor_data`` of the 8 ms state push (the FR5 path); 'sensor': the F/T
+    sensor read at ``sensor_rate_hz`` through ft_driver's cores (the paper's cart)."""
+    sensor_rate_hz: float = 1000.0
+    sensor_axes: str = 'x,y,z'
+    """ft_driver's ``axes`` parameter: the sensor axis of each probe axis."""
+    sensor_tare_samples: int = 100
     perception: str = 'pipeline'
     """'pipeline': the us_perception pipeline on the synthesized frame (the live graph's);
     'exact': the features of the synthesizer's exact mask (ground truth, to study the controller
     apart from segmentation errors; never for a reported result)."""
 
     def __post_init__(self) -> None:
+        if self.frame_period_s < 0:
+            raise ValueError(f'RigConfig.frame_period_s: >= 0, got {self.frame_period_s}')
+        if self.wrench_source not in ('controller', 'sensor'):
+            raise ValueError(f"RigConfig.wrench_source: 'controller' or 'sensor', got "
+                             f'{self.wrench_source!r}')
+        if not 0 < self.sensor_rate_hz <= 1000.0 or 1000.0 % self.sensor_rate_hz:
+            raise ValueError(f'RigConfig.sensor_rate_hz: a divisor of the 1 kHz physics, got '
+                             f'{self.sensor_rate_hz}')
         if self.perception not in ('pipeline', 'exact'):
             raise ValueError(f"RigConfig.perception: 'pipeline' or 'exact', got "
                              f'{self.perception!r}')
@@ -121,6 +144,8 @@ class Trace:
     true_area_px: list[int] = field(default_factory=list)   # exact mask pixels (polar)
     force_t_ns: list[int] = field(default_factory=list)
     force_n: list[float] = field(default_factory=list)      # measured |F| (compensated)
+    tcp_t_ns: list[int] = field(default_factory=list)
+    tcp_z_m: list[float] = field(default_factory=list)      # fr5/tcp_pose z, per state period
     true_force_n: list[float] = field(default_factory=list)
     level: list[int] = field(default_factory=list)
     level_changes: list[tuple[int, int, str]] = field(default_factory=list)
@@ -146,20 +171,26 @@ class LockstepRig:
         b = params.bridge
         self.controller = Fr5Controller(self.world, state_period_ms=b.state_period_ms)
         self.supervisor = SafetySupervisor(params.supervisor)
-        pc = params.perception.pipeline_config()
-        conv = ScanConverter(pc.geometry)
-        seg = make_segmenter(params.perception.segmenter, model_path=None,
-                             threads=params.perception.threads, shape=conv.sector_shape,
-                             sector_mask=conv.sector)
-        self.perception = PerceptionPipeline(pc, seg)
-        self.synth = BModeSynthesizer(seed=config.world.seed)
+        self.perception: PerceptionPipeline | None = None
+        self.synth: BModeSynthesizer | None = None
+        if config.frame_period_s > 0:
+            pc = params.perception.pipeline_config()
+            conv = ScanConverter(pc.geometry)
+            seg = make_segmenter(params.perception.segmenter, model_path=None,
+                                 threads=params.perception.threads, shape=conv.sector_shape,
+                                 sector_mask=conv.sector)
+            self.perception = PerceptionPipeline(pc, seg)
+            self.synth = BModeSynthesizer(seed=config.world.seed)
         payload = params.bridge.payload
         self.gravity = GravityCompensator(payload) if payload.active else None
         self.limits = b.servo_limits()
+        self.sensor: SensorPath | None = (SensorPath(config) if config.wrench_source == 'sensor'
+                                          else None)
         self.t_ns = 0
         self.frames = 0
         self.trace = Trace()
         self._increment = (0.0,) * 6
+        self._last_force_out = None
         self._pending: list[tuple[int, Features]] = []
         self._state_ns = b.state_period_ms * 1_000_000
         self._servo_started = False
@@ -187,10 +218,13 @@ class LockstepRig:
         self._advance(int(0.2 * NS))
         for call in activation_calls(self.params.bridge.session_config(), tare=True)[-2:]:
             self._dispatch(call.method, call.params)
+        if self.sensor is not None:          # ft_driver's tare_at_start, in the same pose
+            self.sensor.tare(self)
         tcp = self.controller.snapshot().tcp_pose
         self.tare_pose = pose_of(tcp)
+        self._rotation = tool_rotation(tcp)
         if self.gravity is not None:
-            self.gravity.set_tare(tool_rotation(tcp))
+            self.gravity.set_tare(self._rotation)
 
     def _advance(self, dt_ns: int) -> None:
         end = self.t_ns + dt_ns
@@ -208,6 +242,7 @@ class LockstepRig:
         cfg = self.config
         end = self.t_ns + int(round(duration_s * NS))
         frame_ns = int(round(cfg.frame_period_s * NS))
+        frames = frame_ns > 0
         control_ns = int(round(cfg.control_period_s * NS))
         latency_ns = int(round(cfg.features_latency_s * NS))
         if self._schedule is None:
@@ -217,12 +252,16 @@ class LockstepRig:
         step_ns = int(DT_S * NS)
         stage = self.stage_s
         clock = time.perf_counter
+        sensor = self.sensor
         while self.t_ns < end:
             t = self.t_ns
+            if sensor is not None and t >= sensor.next_ns:
+                sensor.next_ns += sensor.period_ns
+                self._sensor_sample(t, commander)
             if t >= next_state:
                 next_state += self._state_ns
                 self._state_period(t, commander)
-            if t >= next_frame:
+            if frames and t >= next_frame:
                 next_frame += frame_ns
                 feats = self._frame(t)
                 self._pending.append((t + latency_ns, t, feats))
@@ -251,21 +290,45 @@ class LockstepRig:
         self._schedule = [next_frame, next_control, next_state]
         return self.trace
 
-    def _state_period(self, t: int, commander: Commander | None) -> None:
-        c0 = time.perf_counter()
-        snap = self.controller.snapshot()
-        pose = pose_of(snap.tcp_pose)
-        ft = tuple(float(v) for v in snap.ft_data)
-        if self.gravity is not None:
-            ft = self.gravity.compensate(ft, tool_rotation(snap.tcp_pose))
+    def _wrench(self, t: int, ft: tuple[float, ...], commander: Commander | None):
+        """One published wrench (ft/wrench): the admittance loop and the supervisor's input, as
+        their nodes take each message; recorded."""
         f = ft[:3]
         norm = force_norm(f)
         out = admittance_vz(norm, self.params.admittance)
         self.supervisor.on_force_cmd(out.vz_m_s, t)
         self.supervisor.on_wrench(tuple(f), t)
         if commander is not None:
-            commander.on_pose(pose, t)
             commander.on_force(norm, t)
+        tr = self.trace
+        tr.force_t_ns.append(t)
+        tr.force_n.append(norm)
+        tr.true_force_n.append(float(np.linalg.norm(self.world.contact_force_world())))
+        return out
+
+    def _sensor_sample(self, t: int, commander: Commander | None) -> None:
+        c0 = time.perf_counter()
+        w = self.sensor.read(self.world)
+        if self.gravity is not None:
+            corr = self.gravity.correction(self._rotation)
+            w = (w[0] - corr[0], w[1] - corr[1], w[2] - corr[2], *w[3:])
+        self._last_force_out = self._wrench(t, w, commander)
+        self.stage_s['state'] += time.perf_counter() - c0
+
+    def _state_period(self, t: int, commander: Commander | None) -> None:
+        c0 = time.perf_counter()
+        snap = self.controller.snapshot()
+        pose = pose_of(snap.tcp_pose)
+        self._rotation = tool_rotation(snap.tcp_pose)
+        if self.sensor is None:
+            ft = tuple(float(v) for v in snap.ft_data)
+            if self.gravity is not None:
+                ft = self.gravity.compensate(ft, self._rotation)
+            out = self._wrench(t, ft, commander)
+        else:
+            ft, out = self.sensor.last, self._last_force_out
+        if commander is not None:
+            commander.on_pose(pose, t)
         sup = self.supervisor.step(t)
         c1 = time.perf_counter()
         if self.bag is not None:
@@ -276,9 +339,8 @@ class LockstepRig:
         tr = self.trace
         if not tr.level or tr.level[-1] != int(sup.level):
             tr.level_changes.append((t, int(sup.level), sup.reason))
-        tr.force_t_ns.append(t)
-        tr.force_n.append(norm)
-        tr.true_force_n.append(float(np.linalg.norm(self.world.contact_force_world())))
+        tr.tcp_t_ns.append(t)
+        tr.tcp_z_m.append(float(pose.p[2]))
         tr.level.append(int(sup.level))
         c3 = time.perf_counter()
         self._servo(sup.twist)
@@ -326,6 +388,37 @@ class LockstepRig:
         tr.gate_reason.append(f.gate_reason)
         tr.true_area_px.append(int(frame.mask.sum()))
         return f
+
+
+class SensorPath:
+    """The F/T sensor on its own link, through ft_driver's cores: the raw sample in the sensor
+    frame -> ``AxisMap`` (probe axes) -> the host ``Tare``. What the sensor emulator would
+    frame and the driver would parse is byte transport, tested in ft_driver."""
+
+    def __init__(self, config: RigConfig) -> None:
+        from ft_driver.axes import AxisMap
+        from ft_driver.tare import Tare
+        self.axes = AxisMap.parse(config.sensor_axes)
+        self.tare_core = Tare(samples=config.sensor_tare_samples)
+        self.period_ns = int(round(NS / config.sensor_rate_hz))
+        self.next_ns = 0
+        self.last: tuple[float, ...] = (0.0,) * 6
+
+    def tare(self, rig: LockstepRig) -> None:
+        """ft_driver's tare at start: the next samples in the air become the host zero
+        (no sensor ACK in the model: the host zero alone, after the ACK timeout)."""
+        core = self.tare_core
+        core.request(rig.t_ns)
+        while core.running:
+            rig._advance(self.period_ns)
+            core.on_sample(self.axes.wrench(rig.world.ft_raw()), rig.t_ns)
+        if not core.valid:
+            raise RuntimeError(f'sensor tare: {core.last_result}')
+        self.next_ns = rig.t_ns
+
+    def read(self, world: World) -> tuple[float, ...]:
+        self.last = self.tare_core.apply(self.axes.wrench(world.ft_raw()))
+        return self.last
 
 
 class DimcCommander:
