@@ -15,11 +15,11 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rus_common</exec_depend>
   <exec_depend>rus_interfaces</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>fr5_emulator</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-numpy</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

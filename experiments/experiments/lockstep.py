@@ -4,7 +4,7 @@ The same cores as the live graph, stepped on one simulated clock (int ns):
 
     World (1 kHz physics, F/T) ── Fr5Controller (the emulator's controller, no sockets)
       │ every state period (8 ms): the bridge's conversions — ft_sensor_data (tool frame, tared)
-      │   → gravity compensation (fr5_bridge.payload, tared where the bridge tares) → |F|;
+      │   → gravity compensation (rus_common.payload, tared where the bridge tares) → |F|;
       │   tcp_pose → Pose
       │   → force_admittance core → safety_supervisor core (on_wrench, on_force_cmd, step)
       │   → fr5_bridge servo shaping (twist_to_increment, limit_increment) → ServoCart mode 2
@@ -42,10 +42,10 @@ from force_admittance.admittance import admittance_vz, force_norm
 from force_admittance.params import AdmittanceParams
 from fr5_bridge.convert import pose_to_si
 from fr5_bridge.params import BridgeParams
-from fr5_bridge.payload import GravityCompensator, tool_rotation
 from fr5_bridge.servo import limit_increment, twist_to_increment
 from fr5_bridge.session import activation_calls, servo_cart_params
 from fr5_emulator.controller import Fr5Controller
+from rus_common.payload import GravityCompensator, tool_rotation
 from rus_common.schema import from_params_file
 from safety_supervisor.params import SupervisorParams
 from safety_supervisor.supervisor import SafetySupervisor
@@ -159,7 +159,7 @@ def pose_of(tcp_pose_mm_deg) -> Pose:
 
 class LockstepRig:
     """One episode's world and stack. The published wrench is the bridge's: the tared
-    tool-frame F/T without the payload's weight (``fr5_bridge.payload``, the bridge's
+    tool-frame F/T without the payload's weight (``rus_common.payload``, the bridge's
     ``payload_*`` parameters; off when the mass is 0)."""
 
     def __init__(self, params: RigParams, config: RigConfig = RigConfig(),

@@ -5,7 +5,7 @@ the bridge does (enable, the probe TCP as the tool, F/T data in the tool frame; 
 finds the sensor's bias), then moves the wrist joints through a few poses around the current one
 with blocking MoveJ (``--amplitude-deg`` on j4 and j5 alone, and two poses that turn j4, j5 and j6
 together), settles in each, averages ``FT_GetForceTorqueRCS`` and reads ``GetActualTCPPose``,
-returns to the start pose and fits the payload (:func:`fr5_bridge.payload.identify_payload`).
+returns to the start pose and fits the payload (:func:`rus_common.payload.identify_payload`).
 It prints the poses, the fit and its residuals, and the bridge parameters as a YAML snippet;
 ``--write FILE`` puts them into that file's ``fr5_bridge: ros__parameters:`` block, comments
 kept.
@@ -31,14 +31,14 @@ import yaml
 from fr5_bridge.client import RpcClient
 from fr5_bridge.errors import ControllerRpcError
 from fr5_bridge.params import BridgeParams
-from fr5_bridge.payload import (
+from fr5_bridge.session import SessionConfig, activation_calls, run_calls
+from rus_common.payload import (
     STANDARD_GRAVITY_M_S2,
     PayloadError,
     PayloadFit,
     StaticSample,
     identify_payload,
 )
-from fr5_bridge.session import SessionConfig, activation_calls, run_calls
 
 # The teach pendant's joint limits (shared/reference/fr5_protocol.md §4.2), used when the
 # controller does not answer GetJointSoftLimitDeg.
@@ -286,7 +286,7 @@ def load_params(config: Path | None, host: str | None, rpc_port: int | None) -> 
 def identify(params: BridgeParams, plan: Plan, *, gravity_m_s2: float = STANDARD_GRAVITY_M_S2,
              say: Callable[[str], None] = print) -> PayloadFit:
     """Run the moves against the controller of ``params`` and fit. Raises
-    :class:`IdentifyError`, :class:`~fr5_bridge.payload.PayloadError` or
+    :class:`IdentifyError`, :class:`~rus_common.payload.PayloadError` or
     :class:`~fr5_bridge.errors.ControllerRpcError`."""
     host = params.resolved_host
     move_s = 1.875 * (2 * plan.amplitude_deg + abs(plan.lift_mm) / 5.0) / (

@@ -21,7 +21,7 @@ Session rules:
 - **Tare gating**: no ``ft/wrench`` before the start-up tare (``tare_at_start``) nor for the
   frames sampled before a tare completed; ``fr5/tare`` is refused while servoing (a tare in
   contact would make the pressing force read zero).
-- **Gravity compensation** (a payload in :class:`SessionConfig`, :mod:`fr5_bridge.payload`):
+- **Gravity compensation** (a payload in :class:`SessionConfig`, :mod:`rus_common.payload`):
   the tare orientation is the tool orientation of the newest frame when a tare (start-up or
   ``fr5/tare``; the bridge is not servoing during one) completes, or, when there is no fresh
   frame then (the start-up tare may run before the state link is up), of the first frame
@@ -59,7 +59,6 @@ from fr5_bridge.errors import (
     link_in_doubt,
     wants_older_form,
 )
-from fr5_bridge.payload import GravityCompensator, Payload, tool_rotation
 from fr5_bridge.protocol import RobotState
 from fr5_bridge.servo import (
     ZERO6,
@@ -72,6 +71,7 @@ from fr5_bridge.servo import (
     link_problem,
 )
 from rus_common.link import Backoff
+from rus_common.payload import GravityCompensator, Payload, tool_rotation
 
 HELD_STOPPED = 'stopped_by_operator'
 HELD_DISABLED = 'disabled_by_operator'

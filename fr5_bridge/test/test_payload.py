@@ -12,13 +12,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fr5_bridge.convert import rpy_deg_to_quaternion
-from fr5_bridge.payload import (
+from rus_common.payload import (
     STANDARD_GRAVITY_M_S2,
     GravityCompensator,
     Payload,
     PayloadError,
     StaticSample,
     identify_payload,
+    rotation_from_quaternion,
     rotation_from_rpy_deg,
     tilt_spread_deg,
     tool_rotation,
@@ -212,3 +213,18 @@ def test_compensated_tared_reading_is_the_contact_wrench_at_any_orientation(
     assert comp.compensate(tuple(tared), r_now) == pytest.approx(contact, abs=1e-9)
     assert comp.compensate(tuple(tared), r_now) == pytest.approx(
         tuple(tared - np.asarray(comp.correction(r_now))), abs=1e-12)
+
+
+@given(st.floats(-180, 180), st.floats(-89, 89), st.floats(-180, 180))
+@settings(max_examples=200, deadline=None)
+def test_a_pose_quaternion_gives_the_controllers_rotation(rx, ry, rz):
+    """ft_driver takes the tool orientation from fr5/tcp_pose (a quaternion); it must be the
+    rotation the bridge takes from the controller's rx, ry, rz."""
+    q = rpy_deg_to_quaternion(rx, ry, rz)
+    assert np.allclose(rotation_from_quaternion(*q), rotation_from_rpy_deg(rx, ry, rz),
+                       atol=1e-9)
+
+
+def test_a_zero_quaternion_is_refused():
+    with pytest.raises(PayloadError, match='quaternion'):
+        rotation_from_quaternion(0.0, 0.0, 0.0, 0.0)

@@ -12,7 +12,6 @@ from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, rule
 
 from fr5_bridge.errors import RpcCallError, RpcFault, RpcLinkError, RpcTimeout
-from fr5_bridge.payload import GravityCompensator, Payload, tool_rotation
 from fr5_bridge.protocol import RobotState
 from fr5_bridge.servo import ServoLimits
 from fr5_bridge.session import (
@@ -31,6 +30,7 @@ from fr5_bridge.session import (
     run_calls,
     tare_calls,
 )
+from rus_common.payload import GravityCompensator, Payload, tool_rotation
 
 MS = 1_000_000
 PERIOD = 8 * MS

@@ -1,5 +1,8 @@
 """Gravity compensation of the probe's F/T wrench, as a pure core: identification and compensation.
 
+Used by whichever node publishes ``ft/wrench``: fr5_bridge (the controller's F/T) or ft_driver
+(the sensor on its own link), so both paths remove the same weight the same way.
+
 The bridge tares the F/T sensor once, in the working pose. When the probe is tilted afterwards,
 its weight moves between the sensor's axes (about 1 N in ``|F|`` at 20 deg for the 0.3 kg
 simulated probe), which the admittance loop and the supervisor would read as contact. This
@@ -72,6 +75,18 @@ def rotation_from_rpy_deg(rx_deg: float, ry_deg: float, rz_deg: float) -> Rotati
     return ((cc * cb, cc * sb * sa - sc * ca, cc * sb * ca + sc * sa),
             (sc * cb, sc * sb * sa + cc * ca, sc * sb * ca - cc * sa),
             (-sb, cb * sa, cb * ca))
+
+
+def rotation_from_quaternion(x: float, y: float, z: float, w: float) -> Rotation:
+    """The rotation of a unit quaternion (a ``geometry_msgs/Pose`` orientation, normalised
+    here), as rows; :class:`PayloadError` for a zero or non-finite one."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not (math.isfinite(n) and n > 1e-9):
+        raise PayloadError('quaternion: must be finite and non-zero')
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
 
 
 def tool_rotation(pose_mm_deg: Sequence[float]) -> Rotation:
