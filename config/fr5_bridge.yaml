@@ -29,6 +29,8 @@ fr5_bridge:
     tare_at_start: true              # FT_SetZero in the first activation (probe free of contact);
                                      # no ft/wrench before it
     auto_enable: true                # activate at start, after link loss or a cleared fault
+    wrench_source: controller        # controller: publish the controller's F/T on ft/wrench;
+                                     # sensor: ft_driver publishes it (one source per stack)
     # Gravity compensation of ft/wrench (0 kg = off): what the F/T sensor carries and its centre
     # of mass relative to the probe TCP, in the probe frame. These are the simulator probe's,
     # identified by `fr5_payload_identify --lift-mm 80 --yes --write config/fr5_bridge.yaml`

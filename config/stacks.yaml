@@ -26,6 +26,11 @@ nodes:
   # on its pty emulator (config/ft_driver_emulated.yaml).
   ft_driver: {package: ft_driver, executable: ft_driver}
   ft_driver_emulated: {package: ft_driver, executable: ft_driver}
+  # The simulated cart as the paper's: phantom_sim serving the PX6D on a pty, ft_driver reading
+  # it as a serial device, the bridge publishing no wrench (config/*_sensor.yaml, ft_driver_sim).
+  phantom_sim_sensor: {package: sim_phantom, executable: phantom_sim}
+  ft_driver_sim: {package: ft_driver, executable: ft_driver}
+  fr5_bridge_sensor: {package: fr5_bridge, executable: fr5_bridge, rt_priority: 45}
   bag_recorder: {package: rus_bag, executable: bag_recorder}
   bag_player: {package: rus_bag, executable: bag_player}
   dimc_controller: {package: dimc_controller, executable: dimc_controller}
@@ -42,6 +47,9 @@ stacks:
   safety_demo: [safety_supervisor, force_admittance, safety_ramp_demo]
   # The simulated robot on the force bench: world + FR5 emulator, bridge, admittance, supervisor.
   sim_force: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance]
+  # The same with the wrench from the F/T sensor at 1 kHz (ft_driver), as on the paper's cart.
+  sim_force_sensor: [phantom_sim_sensor, ft_driver_sim, fr5_bridge_sensor, safety_supervisor,
+                     force_admittance]
   # The force-bench demo (scripts/force_demo): sim_force brought into contact, holding F*.
   sim_force_demo: [phantom_sim, fr5_bridge, safety_supervisor, force_admittance, force_console]
   # Perception on the simulated phantom's frames (no robot motion).

@@ -18,6 +18,7 @@
   <exec_depend>rus_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
+  <test_depend>fr5_bridge</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -12,6 +12,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>fr5_emulator</exec_depend>
+  <exec_depend>ft_driver</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>rus_common</exec_depend>
   <exec_depend>rus_interfaces</exec_depend>
   <exec_depend>sonologger_driver</exec_depend>

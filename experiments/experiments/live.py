@@ -102,28 +102,43 @@ def free_tcp_ports(n: int) -> list[int]:
             s.close()
 
 
-def free_port_overrides(sim: str = 'phantom_sim', bridge: bool = True) -> list[str]:
+def free_port_overrides(sim: str = 'phantom_sim', bridge: str | None = 'fr5_bridge'
+                        ) -> list[str]:
     """``scripts/run_nodes`` arguments that give the simulator's emulator (the stack's node
-    ``sim``) and fr5_bridge (when the stack has one) the same free TCP ports, so a run never
-    collides with a demo or another run on the machine."""
+    ``sim``) and the bridge (the stack's node ``bridge``; None: the stack has none) the same free
+    TCP ports, so a run never collides with a demo or another run on the machine."""
     rpc, state, cmd = free_tcp_ports(3)
     out = ['-p', f'{sim}:rpc_port:={rpc}', '-p', f'{sim}:state_port:={state}',
            '-p', f'{sim}:cmd_port:={cmd}']
     if bridge:
-        out += ['-p', f'fr5_bridge:rpc_port:={rpc}', '-p', f'fr5_bridge:state_port:={state}']
+        out += ['-p', f'{bridge}:rpc_port:={rpc}', '-p', f'{bridge}:state_port:={state}']
     return out
 
 
-class LiveBench(Bench):
-    """One session: the sim_force stack with a world seed (on free ports), and the recording
-    driver."""
+STACKS = {'sim_force': ('phantom_sim', 'fr5_bridge'),
+          'sim_force_sensor': ('phantom_sim_sensor', 'fr5_bridge_sensor')}
+"""The force-bench stacks a LiveBench can start: (simulator node, bridge node)."""
 
-    def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8) -> None:
+
+class LiveBench(Bench):
+    """One session: a force-bench stack (``sim_force``, or ``sim_force_sensor`` with the wrench
+    from ft_driver at 1 kHz; its sensor link in ``log_dir``) with a world seed, on free ports,
+    and the recording driver."""
+
+    def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8,
+                 stack: str = 'sim_force') -> None:
+        if stack not in STACKS:
+            raise ValueError(f'LiveBench stack: one of {sorted(STACKS)}, got {stack!r}')
+        sim, bridge = STACKS[stack]
         self.seed = seed
         self.log_dir = Path(log_dir)
-        self.args = ['--stack', 'sim_force', '-p', f'phantom_sim:seed:={seed}',
-                     '-p', f'fr5_bridge:state_period_ms:={state_period_ms}',
-                     '--log-dir', str(self.log_dir), *free_port_overrides()]
+        self.args = ['--stack', stack, '-p', f'{sim}:seed:={seed}',
+                     '-p', f'{bridge}:state_period_ms:={state_period_ms}',
+                     '--log-dir', str(self.log_dir), *free_port_overrides(sim, bridge)]
+        if stack == 'sim_force_sensor':
+            self.sensor_link = self.log_dir / 'px6d' / 'ttyPX6D0'
+            self.args += ['-p', f'{sim}:ft_sensor_link:={self.sensor_link}',
+                          '-p', f'ft_driver_sim:device:={self.sensor_link}']
         self.proc: subprocess.Popen | None = None
         self.context: Context | None = None
         self.driver: _Driver | None = None

@@ -68,7 +68,9 @@ class Fr5BridgeNode(Node):
         self._observe_clock()
         self._state_stamps = TopicStamps(self.clock_offset)   # the reader thread's topics
 
-        self._wrench_pub = self.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
+        # One wrench source per stack: with the sensor on its own link, ft_driver publishes it.
+        self._wrench_pub = (self.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
+                            if p.wrench_source == 'controller' else None)
         self._joint_pub = self.create_publisher(JointState, 'fr5/joint_states', qos.sensor())
         self._pose_pub = self.create_publisher(PoseStamped, 'fr5/tcp_pose', qos.sensor())
         self._status_pub = self.create_publisher(RobotStatus, 'fr5/status', qos.state_stream())
@@ -94,6 +96,8 @@ class Fr5BridgeNode(Node):
             f'{p.state_port}; servo {p.cmd_period_s * 1e3:g} ms, caps {p.max_step_mm:g} mm / '
             f'{p.max_step_deg:g} deg per step, cmd timeout {p.cmd_timeout_s * 1e3:g} ms')
         pl = p.payload
+        if p.wrench_source == 'sensor':
+            self._log.info('ft/wrench: from the F/T sensor (ft_driver), not published here')
         self._log.info(f'ft/wrench gravity compensation: {pl.mass_kg:g} kg at '
                        f'{", ".join(f"{v:g}" for v in pl.cog_mm)} mm from the TCP'
                        if pl.active else 'ft/wrench gravity compensation off (payload_mass_kg 0)')
@@ -159,7 +163,7 @@ class Fr5BridgeNode(Node):
         verdict = self.runner.on_state(state, t_recv_ns)
         stamp = Time(nanoseconds=self._state_stamps.ros_ns(t_recv_ns),
                      clock_type=self.get_clock().clock_type).to_msg()
-        if verdict.publish_wrench:
+        if verdict.publish_wrench and self._wrench_pub is not None:
             self._wrench_pub.publish(wrench_stamped(verdict.wrench, stamp,
                                                     self.params.probe_frame))
             self.wrenches_published += 1

@@ -85,6 +85,10 @@ class BridgeParams:
     auto_enable: bool = param(True, 'Run the activation sequence at start and after a link loss '
                               'or a cleared fault; false: only fr5/enable activates',
                               read_only=True)
+    wrench_source: str = param('controller', "The stack's one ft/wrench source: controller "
+                               "(this node publishes the controller's F/T) or sensor (ft_driver "
+                               'publishes the F/T sensor on its own link; this node publishes '
+                               'none)', read_only=True)
     payload_mass_kg: float = param(0.0, 'Mass the F/T sensor carries (the probe below the '
                                    'sensor), for the gravity compensation of ft/wrench; 0 = '
                                    'off. Identify it with fr5_payload_identify', unit='kg',
@@ -102,6 +106,9 @@ class BridgeParams:
 
     def __post_init__(self) -> None:
         validate(self)
+        if self.wrench_source not in ('controller', 'sensor'):
+            raise ParameterValueError('wrench_source', f"'controller' or 'sensor', got "
+                                      f'{self.wrench_source!r}')
         if self.max_step_mm / self.cmd_period_s > HARD_MAX_LINEAR_SPEED_MM_S + 1e-9:
             raise ParameterValueError('max_step_mm', f'{self.max_step_mm} mm per '
                                       f'{self.cmd_period_s} s exceeds '

@@ -20,6 +20,13 @@ tared session (a replug powers the sensor up without its zero) holds ``ft/wrench
 ``ft/tare`` succeeds, with the probe **in the air**; ``retare_on_reconnect`` tares by itself
 instead (benches only: this node cannot tell air from contact).
 
+Gravity compensation (``payload_mass_kg`` > 0): the tare zeroes the probe's weight only in the
+pose it was taken in, so the node follows the tool orientation on ``fr5/tcp_pose`` and removes
+the weight's change since the tare from the force (``rus_common.payload``, the bridge's code for
+the controller's F/T). The tare's orientation is the newest pose when it completes (the first
+one after it when none had come); until one is known nothing is published. Torques are about the
+sensor's origin and are not compensated (only the force is used downstream).
+
 One host clock: samples are stamped at reception on ``time.monotonic_ns`` (a batch spread back
 at the nominal period, :class:`~ft_driver.clock.ReceiveStamper`) and put on the node clock with
 one offset (:class:`rus_common.stamps.ClockOffset`); the stamps only increase.
@@ -32,7 +39,7 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
@@ -57,6 +64,7 @@ from rus_common.link import LinkMonitor
 from rus_common.messages import stamp, wrench_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
+from rus_common.payload import GravityCompensator, PayloadError, rotation_from_quaternion
 from rus_common.serial_link import TransportReader
 from rus_common.stamps import ClockOffset, TopicStamps, observe_clocks
 
@@ -99,6 +107,12 @@ class FtDriverNode(Node, TransportReader):
         self._tare_request = threading.Event()
         self._tare_done = threading.Event()
 
+        self.gravity = GravityCompensator(p.payload) if p.payload.active else None
+        self._rotation = None                 # newest tool orientation (fr5/tcp_pose)
+        self._tare_pose_pending = False       # a tare completed before any pose came
+        self.held_for_pose = 0                # samples not published: tare orientation unknown
+        if self.gravity is not None:
+            self.create_subscription(PoseStamped, 'fr5/tcp_pose', self._on_pose, qos.sensor())
         self._wrench_pub = self.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
         self._status_pub = self.create_publisher(DiagnosticArray, 'ft/status',
                                                  qos.state_stream())
@@ -109,7 +123,9 @@ class FtDriverNode(Node, TransportReader):
         self._thread = threading.Thread(target=self._reader_loop, name='ft_reader', daemon=True)
         self._log.info(f'PX6D over {self.transport.describe()} at {p.rate_hz:g} Hz; axes '
                        f"'{self.axes}' -> {p.frame_id}; "
-                       f'{"tare at start (probe in the air)" if p.tare_at_start else "no tare"}')
+                       f'{"tare at start (probe in the air)" if p.tare_at_start else "no tare"}; '
+                       + (f'gravity compensation {p.payload.mass_kg:g} kg (fr5/tcp_pose)'
+                          if self.gravity is not None else 'no gravity compensation'))
         self._thread.start()
 
     # ================================================================== clock
@@ -160,7 +176,14 @@ class FtDriverNode(Node, TransportReader):
                 continue
             if self.held:
                 continue
-            pub.publish(wrench_stamped(tare.apply(w), stamp(self._stamps.ros_ns(t)), frame_id))
+            w = tare.apply(w)
+            if self.gravity is not None:
+                if not self.gravity.ready or self._rotation is None:
+                    self.held_for_pose += 1
+                    continue
+                c = self.gravity.correction(self._rotation)
+                w = (w[0] - c[0], w[1] - c[1], w[2] - c[2], *w[3:])
+            pub.publish(wrench_stamped(w, stamp(self._stamps.ros_ns(t)), frame_id))
             self.published += 1
 
     def _begin_tare(self, t_ns: int) -> None:
@@ -172,6 +195,13 @@ class FtDriverNode(Node, TransportReader):
         if result is None:
             return
         if self.tare.valid and not self.tare.running and result.startswith('tared'):
+            if self.gravity is not None:
+                rotation = self._rotation
+                if rotation is None:
+                    self.gravity.clear_tare()
+                    self._tare_pose_pending = True
+                else:
+                    self.gravity.set_tare(rotation)
             self.held = False
             self._auto_tare = False
             self._event(result)
@@ -179,6 +209,18 @@ class FtDriverNode(Node, TransportReader):
             self._log.warn(result)
             self._event(result, log=False)
         self._tare_done.set()
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        q = msg.pose.orientation
+        try:
+            rotation = rotation_from_quaternion(q.x, q.y, q.z, q.w)
+        except PayloadError:
+            self._log.warn('fr5/tcp_pose: bad orientation dropped', throttle_duration_sec=1.0)
+            return
+        self._rotation = rotation
+        if self._tare_pose_pending:
+            self._tare_pose_pending = False
+            self.gravity.set_tare(rotation)
 
     def _lose(self, why: str) -> None:
         self.transport.close()

@@ -20,12 +20,18 @@ burst before it; :meth:`SensorEmulator.stall` stops the stream for a while with 
 :meth:`SensorEmulator.replug` opens a new one behind the same link, as udev gives a USB device a
 stable ``/dev/serial/by-id/...`` name.
 
+Fed mode (``EmulatorConfig(fed=True)``): the frames carry the samples a simulator hands to
+:meth:`SensorEmulator.feed` (phantom_sim: the world's raw F/T in sensor axes, one per 1 kHz
+physics step) instead of the model's ``bias + load + noise``; the sensor's clock is then the
+simulator's. TARE zeroes at the mean of the last fed samples.
+
 Console script ``ft_sensor_emulator`` runs one and prints the link path.
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import os
 import time
 from dataclasses import dataclass, field
@@ -55,7 +61,8 @@ class EmulatorConfig:
     [N, N m] (default: a 0.3 kg probe hanging on the sensor's -z, plus small offsets).
     noise_n, noise_nm: white noise std per force / torque component. seed: RNG.
     autostart: stream at power-up without START (ours: the sensor waits for START).
-    link_path: the stable symlink ('' = a fresh temporary directory)."""
+    link_path: the stable symlink ('' = a fresh temporary directory).
+    fed: the samples come from :meth:`SensorEmulator.feed` (a simulator), not the model."""
 
     rate_hz: float = NOMINAL_RATE_HZ
     mount: str = 'x,y,z'
@@ -66,6 +73,7 @@ class EmulatorConfig:
     seed: int = 0
     autostart: bool = False
     link_path: str = ''
+    fed: bool = False
 
     def __post_init__(self) -> None:
         if not 1.0 <= self.rate_hz <= 5000.0:
@@ -152,6 +160,16 @@ class SensorEmulator(PtyDevice):
         self._rng = np.random.default_rng(self.config.seed)
         self.model: SensorModel | None = None
         self._stall_until = 0.0
+        backlog = max(1, int(MAX_BEHIND_S * self.config.rate_hz))
+        self._fed: collections.deque = collections.deque(maxlen=backlog)
+        self._recent: collections.deque = collections.deque(maxlen=20)
+        self.fed_dropped = 0            # fed samples older than the backlog (writer starved)
+
+    def feed(self, sample) -> None:
+        """Fed mode: one raw sample (sensor axes [N, N m]) at the simulator's sensor rate."""
+        if len(self._fed) == self._fed.maxlen:
+            self.fed_dropped += 1
+        self._fed.append(sample)
 
     @property
     def streaming(self) -> bool:
@@ -168,6 +186,8 @@ class SensorEmulator(PtyDevice):
 
     # ------------------------------------------------------------------ writer
     def _run(self) -> None:
+        if self.config.fed:
+            return self._run_fed()
         period = 1.0 / self.config.rate_hz
         next_t = time.monotonic()
         while not self._stop.is_set():
@@ -184,6 +204,18 @@ class SensorEmulator(PtyDevice):
             delay = next_t - time.monotonic()
             if delay > 0.0:
                 time.sleep(min(delay, 0.002))
+
+    def _run_fed(self) -> None:
+        """Send what the simulator fed, as it comes (its clock is the sensor's)."""
+        while not self._stop.is_set():
+            self._read_commands()
+            samples = []
+            while self._fed:
+                samples.append(self._fed.popleft())
+            if samples:
+                self._recent.extend(samples[-self._recent.maxlen:])
+                self._send(len(samples), samples)
+            time.sleep(0.001)
 
     def _read_commands(self) -> None:
         with self._lock:
@@ -208,7 +240,12 @@ class SensorEmulator(PtyDevice):
         elif cmd == CMD_STOP:
             m.streaming = False
         elif cmd == CMD_TARE:
-            m.tare(self.load)
+            if self.config.fed:
+                if self._recent:
+                    m.zero = np.mean(np.asarray(self._recent, dtype=float), axis=0)
+                    m.tares += 1
+            else:
+                m.tare(self.load)
         else:
             return
         self._write(encode_ack(cmd))
@@ -223,7 +260,7 @@ class SensorEmulator(PtyDevice):
         except OSError:
             return False
 
-    def _send(self, n: int) -> None:
+    def _send(self, n: int, fed: list | None = None) -> None:
         with self._lock:
             m = self.model
             if self._master is None or m is None or not m.streaming:
@@ -231,8 +268,10 @@ class SensorEmulator(PtyDevice):
             if time.monotonic() < self._stall_until:
                 return
             chunks = []
-            for _ in range(n):
-                frame = encode_wrench(m.sample(self.load))
+            for i in range(n):
+                reading = (m.sample(self.load) if fed is None
+                           else np.asarray(fed[i], dtype=float) - m.zero)
+                frame = encode_wrench(reading)
                 self.frames_sent += 1
                 chunks.append(self.faults.apply(frame, self._rng) if self.faults.any()
                               else frame)

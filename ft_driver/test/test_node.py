@@ -209,3 +209,44 @@ def test_wire_faults_are_counted_and_dropped_and_streaming_goes_on(in_process, s
     # No corrupted value got through: the emulated probe is in the air.
     assert all(math.isfinite(m.wrench.force.z) and abs(m.wrench.force.z) < 0.3
                and abs(m.wrench.torque.z) < 0.05 for m in got['wrench'])
+
+
+def test_the_probes_weight_is_removed_at_the_pose_on_fr5_tcp_pose(in_process, spin) -> None:
+    """Gravity compensation (payload_mass_kg > 0): nothing is published before a pose; the tare
+    takes the orientation it completed in; tilted afterwards, the weight's change of share
+    (rus_common.payload, the bridge's code) comes off the force."""
+    from geometry_msgs.msg import PoseStamped
+
+    from fr5_bridge.convert import rpy_deg_to_quaternion
+    from rus_common.payload import GravityCompensator, Payload, rotation_from_rpy_deg
+    payload = Payload.from_params(0.3, (0.0, 0.0, -87.5))
+    node, probe, ex = in_process(lambda: FtDriverNode(parameter_overrides=[
+        *EMULATED, Parameter('payload_mass_kg', value=0.3),
+        Parameter('payload_cog_z_mm', value=-87.5)]))
+    got = _subscribe(probe)
+    pose_pub = probe.create_publisher(PoseStamped, 'fr5/tcp_pose', qos.sensor())
+
+    def pose(rx: float, ry: float) -> PoseStamped:
+        msg = PoseStamped()
+        q = msg.pose.orientation
+        q.x, q.y, q.z, q.w = rpy_deg_to_quaternion(rx, ry, 90.0)
+        return msg
+    # Streaming and tared, but no pose yet: nothing published.
+    assert spin(ex, lambda: node.tare.valid, 10.0)
+    spin(ex, lambda: False, 0.3)
+    assert not got['wrench'] and node.held_for_pose > 0
+    assert spin(ex, lambda: (pose_pub.publish(pose(180.0, 0.0)), len(got['wrench']) > 50)[1],
+                5.0)
+    f = got['wrench'][-1].wrench.force
+    assert abs(f.x) < 0.15 and abs(f.y) < 0.15 and abs(f.z) < 0.15      # the tare pose
+    # Tilted 20 deg: the emulated reading does not change, so what is published is exactly
+    # minus the correction the compensator computes for that tilt.
+    comp = GravityCompensator(payload)
+    comp.set_tare(rotation_from_rpy_deg(180.0, 0.0, 90.0))
+    want = [-c for c in comp.correction(rotation_from_rpy_deg(160.0, 0.0, 90.0))[:3]]
+    assert math.hypot(*want) > 0.5
+    n = len(got['wrench'])
+    assert spin(ex, lambda: (pose_pub.publish(pose(160.0, 0.0)),
+                             len(got['wrench']) > n + 100)[1], 5.0)
+    f = got['wrench'][-1].wrench.force
+    assert (f.x, f.y, f.z) == pytest.approx(tuple(want), abs=0.15)

@@ -18,9 +18,11 @@ from pathlib import Path
 import numpy as np
 from rclpy.node import Node
 from sensor_msgs.msg import Image
+from std_srvs.srv import SetBool
 
 from fr5_emulator.controller import Fr5Controller
 from fr5_emulator.server import Fr5Emulator
+from ft_driver.sensor_emulator import EmulatorConfig, SensorEmulator
 from rus_common import qos
 from rus_common.images import mono8_image
 from rus_common.node_main import main_for
@@ -77,6 +79,13 @@ class PhantomSimNode(Node):
         self._truth_pub = self.create_publisher(SimTruth, 'sim/truth', qos.state_stream())
         self.create_subscription(SyringeCommand, 'sim/syringe_cmd', self._on_syringe,
                                  qos.state_stream())
+        self.ft_sensor = None
+        if p.ft_sensor_link:
+            Path(p.ft_sensor_link).parent.mkdir(parents=True, exist_ok=True)
+            # The world's F/T site is the sensor; its axes are the probe's (mount x,y,z).
+            self.ft_sensor = SensorEmulator(EmulatorConfig(fed=True, link_path=p.ft_sensor_link,
+                                                           seed=p.seed)).start()
+            self.create_service(SetBool, 'sim/ft_sensor_plug', self._on_plug)
         self.emulator.start()
         self.runner.start()
         self.create_timer(1.0 / p.truth_rate_hz, self._publish_truth)
@@ -90,6 +99,19 @@ class PhantomSimNode(Node):
 
     def _tick(self, dt_s: float) -> None:
         self.emulator.tick(self.world.t_ns, dt_s)
+        if self.ft_sensor is not None:
+            self.ft_sensor.feed(self.world.ft_raw())
+
+    def _on_plug(self, request: SetBool.Request, response: SetBool.Response):
+        """sim/ft_sensor_plug: false pulls the sensor's USB cable, true plugs it back (a
+        power-up: no zero, waiting for START)."""
+        if request.data:
+            self.ft_sensor.replug()
+        else:
+            self.ft_sensor.unplug()
+        response.success, response.message = True, 'plugged' if request.data else 'unplugged'
+        self.get_logger().warn(f'F/T sensor {response.message}')
+        return response
 
     def _on_syringe(self, msg: SyringeCommand) -> None:
         if not (math.isfinite(msg.volume_ml) and math.isfinite(msg.duration_s)):
@@ -124,6 +146,8 @@ class PhantomSimNode(Node):
     def destroy_node(self) -> None:
         self.runner.stop()
         self.emulator.stop()
+        if self.ft_sensor is not None:
+            self.ft_sensor.stop()
         super().destroy_node()
 
 

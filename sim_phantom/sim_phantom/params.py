@@ -32,6 +32,11 @@ class PhantomSimParams:
                                  unit='ms', minimum=1, maximum=1000, read_only=True)
     truth_rate_hz: float = param(100.0, 'Rate of sim/truth', unit='Hz', minimum=1.0,
                                  maximum=1000.0, read_only=True)
+    ft_sensor_link: str = param('', "Serve the simulated PX6D F/T sensor (the paper's cart: "
+                                'the wrench on its own USB link, read by ft_driver) on a pty '
+                                "behind this symlink path, fed with the world's F/T at 1 kHz; "
+                                "empty: none (the wrench only in the controller's state push)",
+                                read_only=True)
     us_rate_hz: float = param(10.0, 'Rate of the synthetic B-mode frames on us/image_raw '
                               '(0: none)', unit='Hz', minimum=0.0, maximum=60.0, read_only=True)
 
