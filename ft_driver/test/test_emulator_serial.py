@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import time
 
+import numpy as np
 import pytest
 
 from ft_driver.axes import AxisMap
@@ -176,3 +177,31 @@ def test_pty_emulator_transport_starts_its_emulator() -> None:
     finally:
         t.shutdown()
     assert not t.emulator.running
+
+
+def test_a_fed_emulator_sends_the_simulators_samples_one_frame_each_and_tares_on_them():
+    """Fed mode (phantom_sim): every sample handed to feed() goes out as one DATA frame, in
+    order, less the zero; TARE zeroes at the mean of the last samples."""
+    with SensorEmulator(EmulatorConfig(fed=True)) as emu:
+        t = make_transport('serial', TransportConfig(device=emu.link_path))
+        t.open()
+        try:
+            parser = FrameParser()
+            t.write(encode_command(CMD_START))
+            _read(t, parser, 0.3, until=lambda fr: any(f.command == CMD_ACK for f in fr))
+            sent = [(0.1 * k, -0.2, 3.0 + 0.001 * k, 0.0, 0.0, 0.01) for k in range(200)]
+            for s in sent:
+                emu.feed(s)
+            got = _wrenches(_read(t, parser, 2.0, until=lambda fr: len(_wrenches(fr)) >= 200))
+            assert np.allclose(got, sent, atol=1e-5)               # float32 on the wire
+            for _ in range(20):
+                emu.feed((1.0, 2.0, 3.0, 0.0, 0.0, 0.0))
+            time.sleep(0.05)
+            t.write(encode_command(CMD_TARE))
+            _read(t, parser, 0.5, until=lambda fr: any(
+                f.command == CMD_ACK and f.payload[:1] == bytes((CMD_TARE,)) for f in fr))
+            emu.feed((1.5, 2.0, 3.0, 0.0, 0.0, 0.0))
+            (w,) = _wrenches(_read(t, parser, 1.0, until=lambda fr: bool(_wrenches(fr))))
+            assert w == pytest.approx((0.5, 0.0, 0.0, 0.0, 0.0, 0.0), abs=1e-5)
+        finally:
+            t.close()
