@@ -15,20 +15,19 @@ from dataclasses import dataclass
 from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
 from fr5_bridge.servo import ServoLimits
 from fr5_bridge.session import SessionConfig
-from rus_common.payload import Payload
+from rus_common.payload import PayloadParams
 from rus_common.safety_limits import HARD_MAX_ANGULAR_SPEED_DEG_S, HARD_MAX_LINEAR_SPEED_MM_S
 from rus_common.schema import ParameterValueError, param, validate
 
 BACKEND_HOSTS = {'sim': SIM_HOST, 'fr5': DEFAULT_ARM_HOST}
 HARD_MAX_CMD_TIMEOUT_S = 0.2
 HARD_MAX_STATE_TIMEOUT_S = 0.5
-MAX_PAYLOAD_KG = 5.0           # the FR5's rated payload
 # The probe TCP of the simulated probe: its face 185 mm along flange z, axes = flange axes.
 DEFAULT_TOOL_COORD = (0.0, 0.0, 185.0, 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
-class BridgeParams:
+class BridgeParams(PayloadParams):
     backend: str = param('sim', "Controller: 'sim' (emulator on 127.0.0.1) or 'fr5' (the arm)",
                          read_only=True, choices=BACKEND_HOSTS)
     host: str = param('', 'Controller address; empty = by backend (sim 127.0.0.1, fr5 '
@@ -89,20 +88,6 @@ class BridgeParams:
                                "(this node publishes the controller's F/T) or sensor (ft_driver "
                                'publishes the F/T sensor on its own link; this node publishes '
                                'none)', read_only=True)
-    payload_mass_kg: float = param(0.0, 'Mass the F/T sensor carries (the probe below the '
-                                   'sensor), for the gravity compensation of ft/wrench; 0 = '
-                                   'off. Identify it with fr5_payload_identify', unit='kg',
-                                   minimum=0.0, maximum=MAX_PAYLOAD_KG, read_only=True)
-    payload_cog_x_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
-                                    'TCP, probe frame: x', unit='mm', minimum=-500.0,
-                                    maximum=500.0, read_only=True)
-    payload_cog_y_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
-                                    'TCP, probe frame: y', unit='mm', minimum=-500.0,
-                                    maximum=500.0, read_only=True)
-    payload_cog_z_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
-                                    'TCP, probe frame: z (negative: above the face, towards '
-                                    'the flange)', unit='mm', minimum=-500.0, maximum=500.0,
-                                    read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -136,12 +121,6 @@ class BridgeParams:
         """SetToolCoord's t_coord: [x, y, z mm, rx, ry, rz deg] of the TCP in the flange frame."""
         return [self.tool_x_mm, self.tool_y_mm, self.tool_z_mm,
                 self.tool_rx_deg, self.tool_ry_deg, self.tool_rz_deg]
-
-    @property
-    def payload(self) -> Payload:
-        """The gravity compensation's payload (mass 0: off)."""
-        return Payload.from_params(self.payload_mass_kg, (
-            self.payload_cog_x_mm, self.payload_cog_y_mm, self.payload_cog_z_mm))
 
     def servo_limits(self) -> ServoLimits:
         names = {f.name for f in dataclasses.fields(ServoLimits)}

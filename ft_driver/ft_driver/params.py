@@ -8,12 +8,12 @@ from dataclasses import dataclass
 from ft_driver.axes import AxisMap
 from ft_driver.protocol import BAUDRATE, NOMINAL_RATE_HZ
 from ft_driver.transports import TRANSPORTS
-from rus_common.payload import Payload
+from rus_common.payload import PayloadParams
 from rus_common.schema import ParameterValueError, param, validate
 
 
 @dataclass(frozen=True)
-class FtDriverParams:
+class FtDriverParams(PayloadParams):
     transport: str = param('serial', "F/T link: 'serial' (a device path) or 'pty_emulator' (an "
                            'in-process PX6D emulator on a pty)', read_only=True,
                            choices=lambda: sorted(TRANSPORTS))
@@ -53,20 +53,6 @@ class FtDriverParams:
     status_rate_hz: float = param(2.0, 'Heartbeat rate of ft/status (also sent on a change of '
                                   'link or tare state)', unit='Hz', minimum=0.1, maximum=50.0,
                                   read_only=True)
-    payload_mass_kg: float = param(0.0, 'Mass the sensor carries (the probe below it), for the '
-                                   "gravity compensation of ft/wrench's force at the probe's "
-                                   'orientation from fr5/tcp_pose (rus_common.payload, as '
-                                   'fr5_bridge does); 0 = off', unit='kg', minimum=0.0,
-                                   maximum=5.0, read_only=True)
-    payload_cog_x_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
-                                    'TCP, probe frame: x', unit='mm', minimum=-500.0,
-                                    maximum=500.0, read_only=True)
-    payload_cog_y_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
-                                    'TCP, probe frame: y', unit='mm', minimum=-500.0,
-                                    maximum=500.0, read_only=True)
-    payload_cog_z_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
-                                    'TCP, probe frame: z', unit='mm', minimum=-500.0,
-                                    maximum=500.0, read_only=True)
     emulator_mount: str = param('x,y,z', "pty_emulator: the emulated sensor's axes as mounted "
                                 '(set axes to the same to read pressing as +z)', read_only=True)
     emulator_seed: int = param(0, 'pty_emulator noise seed', minimum=0, maximum=2 ** 31 - 1,
@@ -95,9 +81,3 @@ class FtDriverParams:
                                       f'tare_samples at rate_hz ({need_s:g} s)')
         if not self.frame_id:
             raise ParameterValueError('frame_id', 'must not be empty')
-
-    @property
-    def payload(self) -> Payload:
-        """The gravity compensation's payload (mass 0: off)."""
-        return Payload.from_params(self.payload_mass_kg, (
-            self.payload_cog_x_mm, self.payload_cog_y_mm, self.payload_cog_z_mm))

@@ -47,6 +47,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rus_common.schema import param, validate
+
 STANDARD_GRAVITY_M_S2 = 9.80665
 
 Vec3 = tuple[float, float, float]
@@ -149,6 +151,39 @@ class Payload:
 
 
 # ====================================================================== compensation
+MAX_PAYLOAD_KG = 5.0           # the FR5's rated payload
+
+
+@dataclass(frozen=True)
+class PayloadParams:
+    """The payload parameters of a node that publishes ``ft/wrench`` (fr5_bridge, ft_driver):
+    its parameter schema inherits these."""
+
+    payload_mass_kg: float = param(0.0, 'Mass the F/T sensor carries (the probe below the '
+                                   'sensor), for the gravity compensation of ft/wrench; 0 = '
+                                   'off. Identify it with fr5_payload_identify', unit='kg',
+                                   minimum=0.0, maximum=MAX_PAYLOAD_KG, read_only=True)
+    payload_cog_x_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
+                                    'TCP, probe frame: x', unit='mm', minimum=-500.0,
+                                    maximum=500.0, read_only=True)
+    payload_cog_y_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
+                                    'TCP, probe frame: y', unit='mm', minimum=-500.0,
+                                    maximum=500.0, read_only=True)
+    payload_cog_z_mm: float = param(0.0, 'Centre of mass of the payload relative to the probe '
+                                    'TCP, probe frame: z (negative: above the face, towards '
+                                    'the flange)', unit='mm', minimum=-500.0, maximum=500.0,
+                                    read_only=True)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @property
+    def payload(self) -> Payload:
+        """The gravity compensation's payload (mass 0: off)."""
+        return Payload.from_params(self.payload_mass_kg, (
+            self.payload_cog_x_mm, self.payload_cog_y_mm, self.payload_cog_z_mm))
+
+
 class GravityCompensator:
     """Removes the payload's weight from a tared wrench.
 
