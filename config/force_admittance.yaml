@@ -7,3 +7,4 @@ force_admittance:
     dead_band_n: 0.05
     max_speed_m_s: 0.002
     probe_frame: probe
+    cmd_min_period_s: 0.007          # at most one command per 7 ms of wrench stamps (1 kHz sensor)

@@ -20,7 +20,8 @@ ft_driver:
     tare_samples: 100                # host zero: the mean of 0.1 s after the sensor's ACK
     tare_ack_timeout_s: 0.1          # no ACK by then: the host zero alone
     tare_timeout_s: 1.0
-    data_timeout_s: 0.1              # no valid wrench this long: link lost, re-open
+    data_timeout_s: 0.3              # the simulated sensor runs on the world's clock, which a loaded
+                                     # 2-core machine stalls for tens of ms (a real one: 0.1)
     reconnect_min_s: 0.1             # re-open back-off: doubles from min to max
     reconnect_max_s: 2.0
     status_rate_hz: 2.0

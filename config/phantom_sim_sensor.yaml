@@ -15,5 +15,6 @@ phantom_sim:
     cmd_port: 8080
     state_period_ms: 8
     truth_rate_hz: 100.0
-    us_rate_hz: 10.0              # synthetic B-mode frames on us/image_raw (0: none)
+    us_rate_hz: 0.0               # no B-mode frames: nothing images the force bench
     ft_sensor_link: /tmp/rus-sim-px6d/ttyPX6D0   # the sensor's stable path (ft_driver_sim's device)
+    ft_sensor_rate_hz: 1000.0     # the PX6D's rate (ft_driver_sim's rate_hz must match)

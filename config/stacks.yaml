@@ -29,7 +29,7 @@ nodes:
   # The simulated cart as the paper's: phantom_sim serving the PX6D on a pty, ft_driver reading
   # it as a serial device, the bridge publishing no wrench (config/*_sensor.yaml, ft_driver_sim).
   phantom_sim_sensor: {package: sim_phantom, executable: phantom_sim}
-  ft_driver_sim: {package: ft_driver, executable: ft_driver}
+  ft_driver_sim: {package: ft_driver, executable: ft_driver, rt_priority: 45}
   fr5_bridge_sensor: {package: fr5_bridge, executable: fr5_bridge, rt_priority: 45}
   bag_recorder: {package: rus_bag, executable: bag_recorder}
   bag_player: {package: rus_bag, executable: bag_player}

@@ -126,7 +126,7 @@ class LiveBench(Bench):
     and the recording driver."""
 
     def __init__(self, seed: int, log_dir: Path, *, state_period_ms: int = 8,
-                 stack: str = 'sim_force') -> None:
+                 stack: str = 'sim_force', sensor_rate_hz: float = 1000.0) -> None:
         if stack not in STACKS:
             raise ValueError(f'LiveBench stack: one of {sorted(STACKS)}, got {stack!r}')
         sim, bridge = STACKS[stack]
@@ -138,7 +138,9 @@ class LiveBench(Bench):
         if stack == 'sim_force_sensor':
             self.sensor_link = self.log_dir / 'px6d' / 'ttyPX6D0'
             self.args += ['-p', f'{sim}:ft_sensor_link:={self.sensor_link}',
-                          '-p', f'ft_driver_sim:device:={self.sensor_link}']
+                          '-p', f'ft_driver_sim:device:={self.sensor_link}',
+                          '-p', f'{sim}:ft_sensor_rate_hz:={sensor_rate_hz:.1f}',
+                          '-p', f'ft_driver_sim:rate_hz:={sensor_rate_hz:.1f}']
         self.proc: subprocess.Popen | None = None
         self.context: Context | None = None
         self.driver: _Driver | None = None

@@ -28,11 +28,14 @@ class ForceAdmittanceNode(Node):
         self.params = declare(self, AdmittanceParams)
         on_update(self, lambda: self.params, self._apply)
         self.dropped = 0
+        self.skipped = 0                      # wrenches inside cmd_min_period_s of the last cmd
+        self._last_cmd_ns: int | None = None
         self._cmd_pub = self.create_publisher(
             TwistStamped, 'force/cmd_vz', qos.command(qos.FORCE_CMD_PERIOD_S))
         self._state_pub = self.create_publisher(ForceState, 'force/state', qos.state_stream())
         self.create_subscription(WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor())
         p = self.params
+        self._min_period_ns = int(p.cmd_min_period_s * 1e9)
         self.get_logger().info(
             f'admittance F* = {p.force_target_n:g} N, B_z = {p.damping_n_s_per_m:g} N s/m, '
             f'dead band {p.dead_band_n:g} N, loop {"on" if p.enabled else "off"}')
@@ -52,6 +55,12 @@ class ForceAdmittanceNode(Node):
                 f"ft/wrench: dropped (frame '{msg.header.frame_id}', |F| = {norm}); "
                 f'{self.dropped} dropped', throttle_duration_sec=1.0)
             return
+        t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        last = self._last_cmd_ns
+        if last is not None and 0 < t_ns - last < self._min_period_ns:
+            self.skipped += 1
+            return
+        self._last_cmd_ns = t_ns
         cmd, state = force_messages(admittance_vz(norm, self.params), self.params,
                                     msg.header.stamp)
         self._cmd_pub.publish(cmd)

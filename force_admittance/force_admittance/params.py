@@ -35,6 +35,12 @@ class AdmittanceParams:
     max_speed_m_s: float = param(0.002, 'Clamp on |v_z|', unit='m/s', minimum=0.0,
                                  maximum=HARD_MAX_SPEED_M_S, read_only=True)
     probe_frame: str = param('probe', 'Frame of ft/wrench and force/cmd_vz', read_only=True)
+    cmd_min_period_s: float = param(0.007, 'force/cmd_vz and force/state follow a wrench only '
+                                    'this long (by the wrench stamps) after the last ones: the '
+                                    'servo executes one command per 8 ms, so the 1 kHz sensor '
+                                    'path sends about one per servo period and the 125 Hz '
+                                    'controller path one per wrench; 0: every wrench', unit='s',
+                                    minimum=0.0, maximum=0.05, read_only=True)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -64,3 +64,27 @@ def test_force_target_changes_at_run_time_only_inside_the_envelope(graph) -> Non
 def test_bad_start_up_value_names_the_parameter(rclpy_context) -> None:
     with pytest.raises(ConfigError, match="'max_speed_m_s'"):
         ForceAdmittanceNode(parameter_overrides=[Parameter('max_speed_m_s', value=0.5)])
+
+
+@pytest.mark.parametrize(('period_ms', 'every'), [(8, 1), (1, 7)])
+def test_one_command_per_servo_period_whatever_the_wrench_rate(graph, spin, period_ms: int,
+                                                                every: int) -> None:
+    """125 Hz wrenches (the controller path): a command each. 1 kHz (the F/T sensor): one per
+    7 ms of wrench stamps (cmd_min_period_s), each stamped with its wrench."""
+    node, probe, ex = graph
+    cmds = []
+    probe.create_subscription(TwistStamped, 'force/cmd_vz', cmds.append,
+                              qos.command(qos.FORCE_CMD_PERIOD_S))
+    pub = probe.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
+    assert spin(ex, lambda: pub.get_subscription_count() > 0 and
+                probe.count_publishers('force/cmd_vz') > 0, 5.0)
+    t0 = 1_000_000_000
+    for k in range(80):
+        w = _wrench(2.0)
+        w.header.stamp.sec, w.header.stamp.nanosec = divmod(t0 + k * period_ms * 10**6, 10**9)
+        pub.publish(w)
+        spin(ex, lambda: False, 0.002)
+    spin(ex, lambda: False, 0.3)
+    stamps = [c.header.stamp.sec * 10**9 + c.header.stamp.nanosec - t0 for c in cmds]
+    assert stamps == [k * period_ms * 10**6 for k in range(0, 80, every)]
+    assert node.skipped == 80 - len(stamps)

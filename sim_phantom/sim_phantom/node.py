@@ -83,8 +83,11 @@ class PhantomSimNode(Node):
         if p.ft_sensor_link:
             Path(p.ft_sensor_link).parent.mkdir(parents=True, exist_ok=True)
             # The world's F/T site is the sensor; its axes are the probe's (mount x,y,z).
-            self.ft_sensor = SensorEmulator(EmulatorConfig(fed=True, link_path=p.ft_sensor_link,
-                                                           seed=p.seed)).start()
+            self.ft_sensor = SensorEmulator(EmulatorConfig(
+                fed=True, link_path=p.ft_sensor_link, seed=p.seed,
+                rate_hz=p.ft_sensor_rate_hz)).start()
+            self._ft_every = round(1000.0 / p.ft_sensor_rate_hz)
+            self._ft_steps = 0
             self.create_service(SetBool, 'sim/ft_sensor_plug', self._on_plug)
         self.emulator.start()
         self.runner.start()
@@ -100,7 +103,10 @@ class PhantomSimNode(Node):
     def _tick(self, dt_s: float) -> None:
         self.emulator.tick(self.world.t_ns, dt_s)
         if self.ft_sensor is not None:
-            self.ft_sensor.feed(self.world.ft_raw())
+            self._ft_steps += 1
+            if self._ft_steps >= self._ft_every:
+                self._ft_steps = 0
+                self.ft_sensor.feed(self.world.ft_raw())
 
     def _on_plug(self, request: SetBool.Request, response: SetBool.Response):
         """sim/ft_sensor_plug: false pulls the sensor's USB cable, true plugs it back (a

@@ -37,6 +37,10 @@ class PhantomSimParams:
                                 "behind this symlink path, fed with the world's F/T at 1 kHz; "
                                 "empty: none (the wrench only in the controller's state push)",
                                 read_only=True)
+    ft_sensor_rate_hz: float = param(1000.0, 'Sample rate of the simulated F/T sensor (a divisor '
+                                     'of the 1 kHz physics rate: one sample every 1000 / rate '
+                                     'steps)', unit='Hz', minimum=1.0, maximum=1000.0,
+                                     read_only=True)
     us_rate_hz: float = param(10.0, 'Rate of the synthetic B-mode frames on us/image_raw '
                               '(0: none)', unit='Hz', minimum=0.0, maximum=60.0, read_only=True)
 
@@ -50,6 +54,9 @@ class PhantomSimParams:
                 parse(self.start_pose)
             except ValueError as exc:
                 raise ParameterValueError('start_pose', str(exc)) from None
+        if abs(1000.0 / self.ft_sensor_rate_hz - round(1000.0 / self.ft_sensor_rate_hz)) > 1e-9:
+            raise ParameterValueError('ft_sensor_rate_hz', 'must divide the 1 kHz physics rate, '
+                                      f'got {self.ft_sensor_rate_hz:g}')
         if self.start_pose and self.scene != 'bladder_phantom':
             raise ParameterValueError('start_pose', f'blind poses are on the bladder phantom, '
                                       f'not scene {self.scene!r}')
