@@ -2,8 +2,8 @@
 
 ``force_experiments table1 syringe safety --short`` (the command users run, on its default
 lockstep runner) writes its tables, CSVs and figures, and its numbers say what the paper's say.
-The lockstep bench is the sim_force stack's cores on one simulated clock; how it agrees with the
-live stack is checked in test/test_sim_force_graph.py.
+The lockstep bench is the sim_force stack's cores on one simulated clock;
+test/test_sim_force_graph.py compares it with the live stack on the force demo's session.
 """
 
 from __future__ import annotations
