@@ -158,8 +158,12 @@ def test_plus_z_stream_moves_the_tcp_along_the_tool_z(rig) -> None:
     tool_z = np.array([2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw),
                        1 - 2 * (qx * qx + qy * qy)])
     along = float(d @ tool_z)
+    # Every increment sent moved the TCP by what it asked for. How many are sent per second
+    # (125 on a free machine: about 2 mm in 1 s) is a rate, measured by
+    # benchmarks/bridge_servo_jitter.py: here the emulator, the bridge and the test share one
+    # process and two busy cores (56 calls in 1 s were seen), so only a floor is asserted.
+    assert n >= 20, n
     assert along == pytest.approx(expected_mm, rel=0.05)
-    assert 1.5 < along < 2.3                        # about 2 mm in 1 s
     assert np.linalg.norm(d - along * tool_z) < 0.02   # no sideways drift
     assert np.allclose(end[3:], start[3:], atol=0.01)  # no rotation
     assert r.poses and r.poses[-1].header.frame_id == 'fr5_base'
