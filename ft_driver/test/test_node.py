@@ -231,12 +231,16 @@ def test_the_probes_weight_is_removed_at_the_pose_on_fr5_tcp_pose(in_process, sp
         q = msg.pose.orientation
         q.x, q.y, q.z, q.w = rpy_deg_to_quaternion(rx, ry, 90.0)
         return msg
+    # The pose at 125 Hz, as the bridge publishes it (published from the spin condition, every
+    # pose would wake the executor at once: a busy loop that starved the emulator's thread).
+    current: list[PoseStamped] = []
+    probe.create_timer(0.008, lambda: current and pose_pub.publish(current[0]))
     # Streaming and tared, but no pose yet: nothing published.
     assert spin(ex, lambda: node.tare.valid, 10.0)
     spin(ex, lambda: False, 0.3)
     assert not got['wrench'] and node.held_for_pose > 0
-    assert spin(ex, lambda: (pose_pub.publish(pose(180.0, 0.0)), len(got['wrench']) > 50)[1],
-                5.0)
+    current.append(pose(180.0, 0.0))
+    assert spin(ex, lambda: len(got['wrench']) > 50, 5.0)
     f = got['wrench'][-1].wrench.force
     assert abs(f.x) < 0.15 and abs(f.y) < 0.15 and abs(f.z) < 0.15      # the tare pose
     # Tilted 20 deg: the emulated reading does not change, so what is published is exactly
@@ -245,8 +249,9 @@ def test_the_probes_weight_is_removed_at_the_pose_on_fr5_tcp_pose(in_process, sp
     comp.set_tare(rotation_from_rpy_deg(180.0, 0.0, 90.0))
     want = [-c for c in comp.correction(rotation_from_rpy_deg(160.0, 0.0, 90.0))[:3]]
     assert math.hypot(*want) > 0.5
+    current[0] = pose(160.0, 0.0)
+    spin(ex, lambda: False, 0.1)
     n = len(got['wrench'])
-    assert spin(ex, lambda: (pose_pub.publish(pose(160.0, 0.0)),
-                             len(got['wrench']) > n + 100)[1], 5.0)
+    assert spin(ex, lambda: len(got['wrench']) > n + 100, 5.0)
     f = got['wrench'][-1].wrench.force
     assert (f.x, f.y, f.z) == pytest.approx(tuple(want), abs=0.15)
