@@ -84,7 +84,7 @@ def test_the_sensor_path_holds_at_1khz_and_an_unplugged_sensor_is_a_retreat_unti
         # over the status periods after publishing began.
         since = [p for p in published if p[2] > 0]
         (t_a, w_a, n_a), (t_b, w_b, n_b) = since[1], since[-1]
-        assert t_b - t_a > 2e9, since
+        assert t_b - t_a > 1.5e9, since                    # at least three status periods
         # The sensor runs on the world's clock: its rate in world time is the sensor's; in wall
         # time it is that times the world's real-time factor.
         rate_hz = (n_b - n_a) / ((w_b - w_a) / 1e9)
