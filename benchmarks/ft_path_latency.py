@@ -107,6 +107,13 @@ def node_process(exe: str, params: str, overrides: list[str], env: dict,
                             stdin=subprocess.DEVNULL, start_new_session=True)
 
 
+def stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.wait(10)
+
+
 def run_path(name: str, set_fz: Callable[[float], None], procs: list[subprocess.Popen],
              crossings: int, timeout_s: float = 60.0) -> list[float]:
     """Crossing latencies [ms] of one path, whose source and nodes are running."""
@@ -197,10 +204,7 @@ def sensor_path(crossings: int, env: dict, tmp: Path) -> list[float]:
         time.sleep(3.0)
         return run_path('sensor', set_fz, procs, crossings)
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(10)
+        stop(procs)
         emu.stop()
 
 
@@ -214,10 +218,7 @@ def controller_path(crossings: int, env: dict, tmp: Path) -> list[float]:
         time.sleep(3.0)                             # the bridge tares at 0 N at activation
         return run_path('controller', child.set_fz, procs, crossings)
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.wait(10)
+        stop(procs)
         child.close()
 
 

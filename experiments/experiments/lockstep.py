@@ -310,8 +310,7 @@ class LockstepRig:
         c0 = time.perf_counter()
         w = self.sensor.read(self.world)
         if self.gravity is not None:
-            corr = self.gravity.correction(self._rotation)
-            w = (w[0] - corr[0], w[1] - corr[1], w[2] - corr[2], *w[3:])
+            w = self.gravity.compensate_force(w, self._rotation)
         self._last_force_out = self._wrench(t, w, commander)
         self.stage_s['state'] += time.perf_counter() - c0
 

@@ -181,8 +181,7 @@ class FtDriverNode(Node, TransportReader):
                 if not self.gravity.ready or self._rotation is None:
                     self.held_for_pose += 1
                     continue
-                c = self.gravity.correction(self._rotation)
-                w = (w[0] - c[0], w[1] - c[1], w[2] - c[2], *w[3:])
+                w = self.gravity.compensate_force(w, self._rotation)
             pub.publish(wrench_stamped(w, stamp(self._stamps.ros_ns(t)), frame_id))
             self.published += 1
 

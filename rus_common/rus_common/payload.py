@@ -230,6 +230,12 @@ class GravityCompensator:
         corr = self.correction(rotation)
         return tuple(w - c for w, c in zip(wrench, corr, strict=True))  # type: ignore
 
+    def compensate_force(self, wrench: Sequence[float], rotation: Rotation) -> Wrench:
+        """:meth:`compensate` for the force only, torques as read: for a sensor whose torques
+        are about its own origin, not the TCP (ft_driver)."""
+        c = self.correction(rotation)
+        return (wrench[0] - c[0], wrench[1] - c[1], wrench[2] - c[2], *wrench[3:6])  # type: ignore
+
 
 # ====================================================================== identification
 class StaticSample(NamedTuple):
