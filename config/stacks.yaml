@@ -28,7 +28,10 @@ nodes:
   ft_driver_emulated: {package: ft_driver, executable: ft_driver}
   # The simulated cart as the paper's: phantom_sim serving the PX6D on a pty, ft_driver reading
   # it as a serial device, the bridge publishing no wrench (config/*_sensor.yaml, ft_driver_sim).
-  phantom_sim_sensor: {package: sim_phantom, executable: phantom_sim}
+  # The world feeds the sensor on its own clock, so it gets the priority the monitoring
+  # world has: at normal priority the SCHED_FIFO driver, bridge and supervisor starved it to
+  # RTF 0.5 on 2 cores, and its stalls stopped the sensor's stream.
+  phantom_sim_sensor: {package: sim_phantom, executable: phantom_sim, rt_priority: 40}
   ft_driver_sim: {package: ft_driver, executable: ft_driver, rt_priority: 45}
   fr5_bridge_sensor: {package: fr5_bridge, executable: fr5_bridge, rt_priority: 45}
   bag_recorder: {package: rus_bag, executable: bag_recorder}

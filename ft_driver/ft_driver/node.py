@@ -16,9 +16,12 @@ Threads:
   the same timer re-reads the node clock against the monotonic one.
 
 Tare: with ``tare_at_start`` nothing is published before the first tare. A reconnect after a
-tared session (a replug powers the sensor up without its zero) holds ``ft/wrench`` until
-``ft/tare`` succeeds, with the probe **in the air**; ``retare_on_reconnect`` tares by itself
-instead (benches only: this node cannot tell air from contact).
+tared session in which the device went away (a read or write error, a failed re-open, or a
+different device node at the re-open: a replug powers the sensor up without its zero) holds
+``ft/wrench`` until ``ft/tare`` succeeds, with the probe **in the air**; ``retare_on_reconnect``
+tares by itself instead (benches only: this node cannot tell air from contact). A stream that
+only stopped (``data_timeout_s`` with the same device node open throughout: the sensor stayed
+powered, e.g. a stalled simulator) keeps its zero and resumes publishing when data returns.
 
 Gravity compensation (``payload_mass_kg`` > 0): the tare zeroes the probe's weight only in the
 pose it was taken in, so the node follows the tool orientation on ``fr5/tcp_pose`` and removes
@@ -106,6 +109,7 @@ class FtDriverNode(Node, TransportReader):
         self._rate = 0.0
         self._tare_request = threading.Event()
         self._tare_done = threading.Event()
+        self._device: object | None = None    # the device node of the last open (identity)
 
         self.gravity = GravityCompensator(p.payload) if p.payload.active else None
         self._rotation = None                 # newest tool orientation (fr5/tcp_pose)
@@ -136,9 +140,17 @@ class FtDriverNode(Node, TransportReader):
     # ================================================================== reader thread
     # (the loop is rus_common.serial_link.TransportReader._reader_loop)
     def _start_session(self) -> None:
+        identity = self.transport.identity()
+        if identity != self._device:
+            if self._device is not None:
+                self._zero_lost()             # another device node: replugged, powered up
+            self._device = identity
         self.transport.write(encode_command(CMD_START))
         self.parser.reset()
         self.stamper.reset()
+
+    def _open_failed(self) -> None:
+        self._zero_lost()                     # the device is not there: it lost power
 
     def _before_read(self, now_ns: int) -> None:
         if self._tare_request.is_set():
@@ -221,28 +233,39 @@ class FtDriverNode(Node, TransportReader):
             self._tare_pose_pending = False
             self.gravity.set_tare(rotation)
 
-    def _lose(self, why: str) -> None:
+    def _lose(self, why: str, device_gone: bool) -> None:
         self.transport.close()
         self.parser.reset()
         self.stamper.reset()
         # A tare asked for in this session must not run in the next one (the probe may be in
         # contact by then): it fails now, and the caller may ask again.
         self._tare_request.clear()
-        was_tared, was_running = self.tare.valid or self.tare.running, self.tare.running
-        self.tare.invalidate()
+        was_running = self.tare.running
+        if device_gone:
+            self._zero_lost()                 # (a running tare fails with it)
+        else:
+            self.tare.abort('the link was lost during the tare')
         if was_running:
             self._tare_done.set()             # the waiting ft/tare call fails now
         event = self.link.lost(time.monotonic_ns(), why)
-        if was_tared:
-            # The sensor may have lost its zero (a replug powers it up): hold until a new tare.
-            self.held = True
-            self._auto_tare = self.params.retare_on_reconnect
         if event:
-            then = ('re-tares by itself when it returns' if self._auto_tare else
-                    'ft/wrench held until ft/tare (probe in the air)') if self.held else ''
-            self._log.warn(f'F/T link lost ({why}); ft/wrench stale, re-opening with back-off'
-                           f'{"; " + then if then else ""}', throttle_duration_sec=1.0)
+            if self.held:
+                then = ('re-tares by itself when it returns' if self._auto_tare else
+                        'ft/wrench held until ft/tare (probe in the air)')
+            else:
+                then = 'the device is still there: its zero is kept if it stays'
+            self._log.warn(f'F/T link lost ({why}); ft/wrench stale, re-opening with back-off; '
+                           f'{then}', throttle_duration_sec=1.0)
             self._event(event, log=False)
+
+    def _zero_lost(self) -> None:
+        """The sensor may have lost its zero (a replug powers it up): after a tare, hold
+        ``ft/wrench`` until a new one."""
+        if not (self.tare.valid or self.tare.running):
+            return
+        self.tare.invalidate()
+        self.held = True
+        self._auto_tare = self.params.retare_on_reconnect
 
     # ================================================================== tare service
     def _on_tare(self, _request: Trigger.Request, response: Trigger.Response):

@@ -57,8 +57,11 @@ class Tare:
     def invalidate(self) -> None:
         """The sensor lost its zero (power cycle, replug): the offset no longer holds."""
         self.valid = False
-        if self.running:
-            self._fail('the sensor went away during the tare')
+        self.abort('the sensor went away during the tare')
+
+    def abort(self, why: str) -> str | None:
+        """End a running tare as failed (the offset in force, if any, stays)."""
+        return self._fail(why) if self.running else None
 
     def poll(self, t_ns: int) -> str | None:
         """Advance on time alone; a result line when the tare failed."""

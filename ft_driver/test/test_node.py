@@ -178,16 +178,41 @@ def test_retare_on_reconnect_resumes_by_itself(in_process, spin) -> None:
     assert all(abs(m.wrench.force.z) < 0.3 for m in got['wrench'])
 
 
-def test_a_stalled_sensor_is_a_lost_link(in_process, spin) -> None:
-    node, probe, ex = in_process(lambda: FtDriverNode(parameter_overrides=[
-        *EMULATED, Parameter('retare_on_reconnect', value=True)]))
+def test_a_stalled_sensor_is_a_lost_link_that_resumes_with_its_zero(in_process, spin) -> None:
+    """The stream stops with the device node open throughout (a hung sensor, a stalled
+    simulator): the link is lost and reported, and the same device streaming again keeps the
+    zero it had (nothing to tare; no re-tare either)."""
+    node, probe, ex = in_process(lambda: FtDriverNode(parameter_overrides=EMULATED))
     got = _subscribe(probe)
     assert spin(ex, lambda: len(got['wrench']) >= 20, 10.0)
-    node.transport.emulator.stall(1.5)
+    emu = node.transport.emulator
+    emu.load = (0.0, 0.0, 2.0, 0.0, 0.0, 0.0)          # 2 N on the probe: the zero is the air's
+    assert spin(ex, lambda: abs(got['wrench'][-1].wrench.force.z - 2.0) < 0.3, 5.0)
+    emu.stall(1.5)
     assert spin(ex, lambda: node.link.disconnects >= 1, 5.0)
     assert 'no valid wrench' in node.link.last_error
+    assert spin(ex, lambda: _state(got) == 'disconnected', 2.0)
     n = len(got['wrench'])
     assert spin(ex, lambda: len(got['wrench']) > n + 50, 10.0)
+    assert node.link.state == 'reconnected' and not node.held
+    assert node.tare.done == 1 and emu.model.tares == 1  # the start's tare, still in force
+    assert all(abs(m.wrench.force.z - 2.0) < 0.3 for m in got['wrench'][n:])
+
+
+def test_another_device_node_at_the_reopen_holds_until_tared(in_process, spin) -> None:
+    """After a stall the driver re-opens the port; a different device node behind the path
+    (re-enumerated between the close and the open: powered up, no zero) holds ft/wrench."""
+    node, probe, ex = in_process(lambda: FtDriverNode(parameter_overrides=EMULATED))
+    got = _subscribe(probe)
+    assert spin(ex, lambda: len(got['wrench']) >= 20, 10.0)
+    first = node.transport.identity()
+    assert first is not None and node._device == first
+    node.transport.identity = lambda: ('another', 'device', 'node')
+    node.transport.emulator.stall(1.0)
+    assert spin(ex, lambda: _state(got) == HELD, 10.0)
+    n = node.published
+    spin(ex, lambda: False, 0.3)
+    assert node.published == n and not node.tare.valid
 
 
 def test_wire_faults_are_counted_and_dropped_and_streaming_goes_on(in_process, spin) -> None:

@@ -64,6 +64,12 @@ class Transport:
     def describe(self) -> str:
         return self.name
 
+    def identity(self) -> object | None:
+        """What names the device instance of the last successful open; a different value at a
+        later open means the device was replaced (unplugged and plugged back, re-enumerated,
+        powered up again). None: unknown."""
+        return None
+
     def shutdown(self) -> None:
         self.close()
 
@@ -81,6 +87,7 @@ class SerialPort(Transport):
         self.timeout_s = timeout_s
         self.write_timeout_s = write_timeout_s
         self._port = None
+        self._identity: tuple[int, int, int] | None = None
 
     def open(self) -> None:
         import serial
@@ -90,9 +97,16 @@ class SerialPort(Transport):
             port = serial.Serial(self.device, self.baudrate, timeout=self.timeout_s,
                                  write_timeout=self.write_timeout_s, exclusive=True)
             port.reset_input_buffer()
+            st = os.stat(self.device)         # through a by-id or emulator link to the node
         except (serial.SerialException, OSError, ValueError) as exc:
             raise TransportError(f'{self.device}: {exc}') from exc
         self._port = port
+        # A re-enumerated USB device (or a new pty) is a new device node: udev / devpts create
+        # it afresh, so its inode change time differs even where its number is reused.
+        self._identity = (st.st_rdev, st.st_ino, st.st_ctime_ns)
+
+    def identity(self) -> tuple[int, int, int] | None:
+        return self._identity
 
     def _open_port(self):
         if self._port is None:
@@ -253,6 +267,9 @@ class PtyEmulatorTransport(Transport):
     def describe(self) -> str:
         return f'pty emulator {self.emulator.link_path}'
 
+    def identity(self) -> object | None:
+        return self._serial.identity()
+
     def shutdown(self) -> None:
         self._serial.close()
         self.emulator.stop()
@@ -316,7 +333,10 @@ class TransportReader:
     and hands what arrived (``b''`` too) to :meth:`_on_read`. A :class:`TransportError`, any
     other exception from :meth:`_on_read` (counted in ``internal_errors``; the thread lives on)
     or ``params.data_timeout_s`` without :meth:`LinkMonitor.data` ends the session:
-    :meth:`_lose`, which closes the transport and reports ``link.lost``.
+    :meth:`_lose`, which closes the transport and reports ``link.lost``. Its ``device_gone``
+    says whether the device itself failed (a read or write error, the node vanished) or only
+    its data stopped (a timeout, or an internal error here) with the device still there; a
+    failed re-open calls :meth:`_open_failed`.
 
     The host provides ``transport``, ``link``, ``params`` (``reconnect_max_s``,
     ``data_timeout_s``), ``_stop`` (a :class:`threading.Event`), ``_log`` (a logger taking
@@ -339,8 +359,11 @@ class TransportReader:
     def _on_read(self, data: bytes, t_recv_ns: int) -> None:
         raise NotImplementedError
 
-    def _lose(self, why: str) -> None:
+    def _lose(self, why: str, device_gone: bool) -> None:
         raise NotImplementedError
+
+    def _open_failed(self) -> None:
+        """A re-open failed: the device is not there (now)."""
 
     def _link_event(self, event: str | None) -> None:
         raise NotImplementedError
@@ -363,6 +386,7 @@ class TransportReader:
                 except TransportError as exc:
                     transport.close()
                     link.open_failed(now, str(exc))
+                    self._open_failed()
                     self._log.warn(f'{self.log_prefix}cannot open {transport.describe()}: {exc}; '
                                    f'retrying every <= {self.params.reconnect_max_s:g} s',
                                    throttle_duration_sec=5.0)
@@ -373,13 +397,13 @@ class TransportReader:
                 self._before_read(now)
                 data = transport.read(self.read_timeout_s)
             except TransportError as exc:
-                self._lose(str(exc))
+                self._lose(str(exc), device_gone=True)
                 continue
             t_recv = time.monotonic_ns()
             try:
                 self._on_read(data, t_recv)
             except TransportError as exc:
-                self._lose(str(exc))
+                self._lose(str(exc), device_gone=True)
                 continue
             except Exception as exc:  # contained here: the reader thread must live on
                 if self._stop.is_set() or self._shutting_down():
@@ -387,10 +411,11 @@ class TransportReader:
                 self.internal_errors += 1
                 self._log.error(f'{self.log_prefix}{type(exc).__name__}: {exc}; session '
                                 'restarted', throttle_duration_sec=1.0)
-                self._lose(f'internal error: {exc}')
+                self._lose(f'internal error: {exc}', device_gone=False)
                 continue
             if link.timed_out(t_recv):
-                self._lose(f'no valid {self.sample_noun} for {self.params.data_timeout_s:g} s')
+                self._lose(f'no valid {self.sample_noun} for {self.params.data_timeout_s:g} s',
+                           device_gone=False)
 
 
 def add_replug_arguments(ap: argparse.ArgumentParser) -> None:

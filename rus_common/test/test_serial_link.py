@@ -54,11 +54,15 @@ def test_a_pty_device_behind_its_stable_link_survives_a_replug() -> None:
     dev = Ticker()
     t = PtyEmulatorTransport(dev, SerialPort(dev.link_path, 115200))
     try:
+        assert t.identity() is None                    # not opened yet: unknown
         t.open()
         assert dev.running and dev.plugged and os.path.islink(dev.link_path)
         assert os.path.basename(dev.link_path) == 'ttyTICK0'
         assert b'tick' in _read_some(t, 8)
-        first = dev.slave_path
+        first, identity = dev.slave_path, t.identity()
+        t.close()
+        t.open()                                       # the same device node again
+        assert identity is not None and t.identity() == identity
         dev.unplug()
         assert not dev.plugged and not os.path.lexists(dev.link_path)
         with pytest.raises(TransportError):
@@ -69,6 +73,8 @@ def test_a_pty_device_behind_its_stable_link_survives_a_replug() -> None:
         assert dev.power_ups == dev.boots == 2 and os.path.islink(dev.link_path)
         assert os.readlink(dev.link_path) == dev.slave_path and dev.slave_path
         assert b'tick' in _read_some(t, 8), first
+        # A new device node, even where the pty's number was reused (first == slave_path).
+        assert t.identity() != identity, (first, dev.slave_path)
         assert t.describe().startswith('pty emulator ')
     finally:
         t.shutdown()

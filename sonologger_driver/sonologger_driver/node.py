@@ -152,9 +152,11 @@ class SonologgerDriverNode(Node, TransportReader):
     def _link_event(self, event: str | None) -> None:
         self._event(event, 'imu')
 
-    def _lose(self, why: str) -> None:
+    def _lose(self, why: str, device_gone: bool) -> None:
         self.transport.close()
-        self.pipeline.reset()              # new session: stale bytes, clock and attitude go
+        # A new session either way: stale bytes, clock and attitude go (the board keeps no
+        # state the host relies on, so a replug needs nothing more).
+        self.pipeline.reset()
         event = self.link.lost(time.monotonic_ns(), why)
         if event:
             self._log.warn(f'IMU link lost ({why}); status disconnected, re-opening with '
