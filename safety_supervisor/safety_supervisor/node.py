@@ -136,7 +136,8 @@ def state_message(out: Output, core: SafetySupervisor, params: SupervisorParams,
         level=int(out.level), reason=out.reason, force_norm_n=float(out.force_norm_n),
         warn_force_n=params.warn_force_n, retreat_force_n=params.retreat_force_n,
         wrench_fresh=wrench, dimc_fresh=dimc, admittance_fresh=force_cmd,
-        retreat_count=core.retreat_count, dropped_messages=dropped)
+        retreat_count=core.retreat_count, dropped_messages=dropped, ticks=core.ticks,
+        late_ticks=core.late_ticks, max_tick_gap_s=core.max_tick_gap_ns * 1e-9)
     msg.header.stamp = stamp
     msg.header.frame_id = params.probe_frame
     return msg

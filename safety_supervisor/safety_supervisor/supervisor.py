@@ -93,6 +93,13 @@ class SafetySupervisor:
         self._level = Level.FAULT
         self._reason = 'waiting_for_wrench'
         self.retreat_count = 0
+        # Tick accounting (the soak's "ticks missed"): a tick more than two periods after the
+        # one before it is late, i.e. at least one whole period went unevaluated.
+        self._late_gap_ns = int(round(2e9 / params.rate_hz))
+        self.ticks = 0
+        self.late_ticks = 0
+        self.max_tick_gap_ns = 0
+        self._last_tick_ns: int | None = None
 
     # ----------------------------------------------------------------------------- inputs
     def on_wrench(self, force_xyz: Sequence[float], t_ns: int) -> Output | None:
@@ -143,6 +150,13 @@ class SafetySupervisor:
     # ----------------------------------------------------------------------------- output
     def step(self, t_ns: int) -> Output:
         """The output for the fixed-rate tick at ``t_ns``."""
+        if self._last_tick_ns is not None:
+            gap = t_ns - self._last_tick_ns
+            self.max_tick_gap_ns = max(self.max_tick_gap_ns, gap)
+            if gap > self._late_gap_ns:
+                self.late_ticks += 1
+        self._last_tick_ns = t_ns
+        self.ticks += 1
         return self._evaluate(t_ns, advance=True)
 
     def freshness(self, t_ns: int) -> tuple[bool, bool, bool]:

@@ -309,3 +309,13 @@ def _check_envelope(out, last_wrench, last_valid_norm, t) -> None:
         assert out.twist in (RETREAT, ZERO)
     if out.level is Level.RETREAT:
         assert out.twist == RETREAT
+
+
+def test_ticks_more_than_two_periods_apart_are_counted_late() -> None:
+    sup = SafetySupervisor(P)                  # 125 Hz: 8 ms period, late beyond 16 ms
+    t = 0
+    for gap_ms in (8, 8, 16, 17, 8, 40, 8):
+        t += gap_ms * 1_000_000
+        sup.step(t)
+    assert sup.ticks == 7 and sup.late_ticks == 2
+    assert sup.max_tick_gap_ns == 40_000_000
