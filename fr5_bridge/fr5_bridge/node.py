@@ -23,7 +23,6 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from collections import deque
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -63,7 +62,6 @@ class Fr5BridgeNode(Node):
         self._request_timeout_s = 12 * p.rpc_timeout_s + 1.0
         self.bad_commands = 0
         self.wrenches_published = 0
-        self.wrench_latency_ns: deque[int] = deque(maxlen=100_000)   # receive -> publish done
         self.clock_offset = ClockOffset()
         self._observe_clock()
         self._state_stamps = TopicStamps(self.clock_offset)   # the reader thread's topics
@@ -119,8 +117,8 @@ class Fr5BridgeNode(Node):
         return self.runner.alarms
 
     @property
-    def servo_call_ns(self) -> deque[int]:
-        return self.runner.servo_call_ns
+    def servo_calls(self) -> int:
+        return self.runner.servo_calls
 
     # ================================================================== executor side
     def _on_cmd(self, msg: TwistStamped) -> None:
@@ -167,7 +165,6 @@ class Fr5BridgeNode(Node):
             self._wrench_pub.publish(wrench_stamped(verdict.wrench, stamp,
                                                     self.params.probe_frame))
             self.wrenches_published += 1
-            self.wrench_latency_ns.append(time.monotonic_ns() - t_recv_ns)
 
         js = JointState()
         js.header.stamp = stamp

@@ -14,7 +14,6 @@ from __future__ import annotations
 import queue
 import threading
 import time
-from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Protocol
 
@@ -68,7 +67,8 @@ class SessionRunner:
         self.rpc_errors = 0
         self.tick_errors = 0
         self.overruns = 0
-        self.servo_call_ns: deque[int] = deque(maxlen=100_000)   # monotonic start of ServoCart
+        self.servo_calls = 0                   # ServoCart calls sent (no per-call history:
+                                               # memory stays flat over a long run)
         self._requests: queue.Queue = queue.Queue()
         self._last_logged: dict[str, int] = {}
         self._stop = threading.Event()
@@ -182,7 +182,7 @@ class SessionRunner:
                 self.rpc.command('ServoMoveStart')
                 self.log.info('servo started')
                 self.on_change()
-            self.servo_call_ns.append(self.clock_ns())
+            self.servo_calls += 1
             self.rpc.command('ServoCart', *servo_cart_params(increment, self.cmd_period_s))
         except ControllerRpcError as exc:
             self.rpc_errors += 1

@@ -95,8 +95,8 @@ class Rig:
     def start_servo(self, twist=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)) -> None:
         self.twist = twist
         assert self.spin(self.servoing, 5.0), self.node.core.reason
-        n = len(self.node.servo_call_ns)
-        assert self.spin(lambda: len(self.node.servo_call_ns) > n + 1, 1.0)
+        n = self.node.servo_calls
+        assert self.spin(lambda: self.node.servo_calls > n + 1, 1.0)
 
     def close(self) -> None:
         self.emu.stop()
@@ -144,11 +144,11 @@ def test_plus_z_stream_moves_the_tcp_along_the_tool_z(rig) -> None:
     r.start_servo()
     r.wait(0.1)
     start = r.node.link.last_state.tcp_pose
-    n0 = len(r.node.servo_call_ns)
+    n0 = r.node.servo_calls
     r.twist = (0.0, 0.0, 0.002, 0.0, 0.0, 0.0)                   # +z 2 mm/s
     r.wait(1.0)
     r.twist = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    n = len(r.node.servo_call_ns) - n0
+    n = r.node.servo_calls - n0
     r.wait(0.2)
     end = r.node.link.last_state.tcp_pose
     # Increments sent: the rate cap ramps 0.008 -> 0.016 mm and back, the rest 0.016 mm each.
