@@ -25,6 +25,7 @@ EDGE = {
     'safety_supervisor.ramp_demo': 'a demo publisher node',
     'experiments.live': 'drives the live graph over DDS',
     'experiments.live_agreement': 'starts the live graph (via experiments.live)',
+    'experiments.soak': 'starts the live monitoring graph and watches it over DDS',
     'experiments.console': 'a console node',
     'experiments.episode_bag': "writes a lockstep episode as the live graph's messages",
     'experiments.monitor_console': 'a console node (the main job'"'"'s verdict)',
