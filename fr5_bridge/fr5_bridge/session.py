@@ -43,11 +43,21 @@ Session rules:
   the operator re-tares in the air (``fr5/tare``) and then consents (``fr5/enable true``;
   refused before the tare). A network loss (the controller still listening, nothing forgotten)
   is not a restart: the session re-activates by itself as before.
+- **A zero it did not take** (``tare_at_start``): the start-up tare waits for the first state
+  frame, and if the controller's F/T already carries a zero (``ft`` and ``ft_raw`` differ in
+  force magnitude by more than :data:`FOREIGN_ZERO_N`: this bridge was restarted after a crash,
+  or another client tared), the bridge does not tare: the probe may be in contact, and a tare in
+  contact hides the pressing force. It holds as after a restart (:data:`HELD_ZERO`,
+  :data:`RESTART_MAIN_CODE` / :data:`ZERO_SUB_CODE` in ``fr5/status``) until ``fr5/tare`` in
+  the air and ``fr5/enable true``. A clean shutdown leaves its zero too: whatever ended the
+  last session, the probe may be in contact now. Only the first start after the controller's
+  own start (no zero in force) tares by itself.
 """
 
 from __future__ import annotations
 
 import enum
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol
@@ -77,11 +87,15 @@ HELD_STOPPED = 'stopped_by_operator'
 HELD_DISABLED = 'disabled_by_operator'
 HELD_ESTOP = 'estop_enable_required'
 HELD_RESTART = 'controller_restarted_retare_required'
+HELD_ZERO = 'foreign_zero_retare_required'
+STRONG_HOLDS = (HELD_RESTART, HELD_ZERO)   # only fr5/tare then fr5/enable lift these
+FOREIGN_ZERO_N = 0.05                      # | |ft| - |ft_raw| | [N] beyond: a zero in force
 # fr5/status main/sub code while a detected restart is not yet acknowledged (re-tare + enable).
 # Negative like the vendor SDKs' own client-side codes (-1..-4), so never a controller's code;
 # RobotStatus has no field for a bridge-side hold reason.
 RESTART_MAIN_CODE = -10
 RESTART_SUB_CODE = 1
+ZERO_SUB_CODE = 2
 SERVO_CART_MODE_TOOL_INCREMENT = 2
 
 
@@ -264,6 +278,7 @@ class BridgeSession:
         self.tare_valid = not cfg.tare_at_start      # tare_at_start False: publish as it is
         self.tare_lost_reason = 'the start-up tare has not run' if cfg.tare_at_start else ''
         self.restart_pending = False                 # detected, not yet re-tared + enabled
+        self.zero_pending = False                    # a foreign zero found, likewise
         self.restarts = 0
         self.last_activation_error = ''
         self._startup_tare_pending = cfg.tare_at_start
@@ -301,6 +316,8 @@ class BridgeSession:
             return st.main_code, st.sub_code
         if self.restart_pending:
             return RESTART_MAIN_CODE, RESTART_SUB_CODE
+        if self.zero_pending:
+            return RESTART_MAIN_CODE, ZERO_SUB_CODE
         return (st.main_code, st.sub_code) if st is not None else (0, 0)
 
     def health(self, t_ns: int) -> Health:
@@ -323,9 +340,11 @@ class BridgeSession:
             if why and self._armed:
                 alarm = self._restarted(f'the new state connection shows {why}')
         self._fingerprint = fp
+        if self.last_state is None and self._startup_tare_pending:
+            alarm = alarm or self._check_foreign_zero(state)
         self.last_state, self.last_state_ns = state, t_ns
         self._streamed = self._streamed or self._armed
-        if state.estop and self.held not in (HELD_DISABLED, HELD_RESTART):
+        if state.estop and self.held not in (HELD_DISABLED, *STRONG_HOLDS):
             self.held = HELD_ESTOP
         publish = self.tare_valid and t_ns >= self._wrench_from_ns
         return StateVerdict(publish, alarm, self._wrench(state) if publish else state.ft)
@@ -341,6 +360,22 @@ class BridgeSession:
             self._capture_tare_pose = False
             g.set_tare(rotation)
         return g.compensate(state.ft, rotation) if g.ready else state.ft
+
+    def _check_foreign_zero(self, state: RobotState) -> str:
+        """Before the start-up tare: a zero already in force is a hold, not a tare."""
+        raw, data = math.hypot(*state.ft_raw[:3]), math.hypot(*state.ft[:3])
+        if abs(raw - data) <= FOREIGN_ZERO_N:
+            return ''
+        self._startup_tare_pending = False
+        self.tare_valid = False
+        self.tare_lost_reason = 'a zero this bridge did not take was in force at start-up'
+        self.held = HELD_ZERO
+        self.zero_pending = True
+        return (f'the controller F/T already carries a zero this bridge did not take (|F| '
+                f'{data:.2f} N against {raw:.2f} N raw: the bridge restarted after a crash, or '
+                'another client tared); not taring, the probe may be in contact. Motion held '
+                'and no ft/wrench until the probe is lifted free of contact, fr5/tare, then '
+                'fr5/enable true')
 
     def on_link(self, t_ns: int, up: bool, refused: bool = False) -> str:
         """The state link: a connection began (``up``), ended, or a connect failed. Returns an
@@ -373,6 +408,7 @@ class BridgeSession:
     def _restarted(self, why: str) -> str:
         self.activated = False
         self.tare_valid = False
+        self._startup_tare_pending = False   # its premise (in the air at start) is gone
         self.tare_lost_reason = 'the controller restarted'
         self.held = HELD_RESTART
         if self.restart_pending:
@@ -398,7 +434,11 @@ class BridgeSession:
             h = h._replace(activated=False)
         elif (not self.activated and self.cfg.auto_enable and not self.held
               and self._backoff.ready(t_ns) and (self._first_activation or not unfit)):
-            return Command(Do.ACTIVATE, tare=self._startup_tare_pending)
+            # The start-up tare needs a first frame (is a zero already in force?). Without
+            # one, this first activation only probes the controller: without fresh state the
+            # next tick ends it, and the one after the first frame tares.
+            return Command(Do.ACTIVATE,
+                           tare=self._startup_tare_pending and self.last_state is not None)
         step = self.watchdog.step(t_ns, h)
         if step.transition is Transition.STOP:
             return Command(Do.STOP, reason=step.reason)
@@ -435,7 +475,7 @@ class BridgeSession:
 
     # ------------------------------------------------------------------ operator requests
     def _hold(self, reason: str) -> None:
-        if self.held != HELD_RESTART:      # the restart hold asks more of the operator
+        if self.held not in STRONG_HOLDS:  # these ask more of the operator
             self.held = reason
 
     def request_enable(self, t_ns: int) -> Decision:
@@ -445,7 +485,7 @@ class BridgeSession:
             return Decision(False, f'F/T zero lost ({self.tare_lost_reason}): lift the probe '
                                    'free of contact, call fr5/tare, then fr5/enable true')
         self.held = ''
-        self.restart_pending = False
+        self.restart_pending = self.zero_pending = False
         self._first_activation = False
         self._backoff.reset()
         was = self.watchdog.force_stop(t_ns, 'reactivating')

@@ -19,7 +19,9 @@ from fr5_bridge.session import (
     HELD_ESTOP,
     HELD_RESTART,
     HELD_STOPPED,
+    HELD_ZERO,
     RESTART_MAIN_CODE,
+    ZERO_SUB_CODE,
     BridgeSession,
     Call,
     Do,
@@ -363,6 +365,54 @@ def test_without_a_payload_or_a_tare_the_wrench_passes_as_it_is() -> None:
 
 
 # ---------------------------------------------------------------------- controller restart
+def test_the_start_up_tare_waits_for_a_first_frame_and_no_servo_runs_before_it() -> None:
+    r = Rig()
+    r.s.on_link(0, up=True)
+    cmd = r.s.tick(0)                                    # no frame yet: activate without it
+    assert cmd.do is Do.ACTIVATE and not cmd.tare
+    r.s.activation_done(0, tared=False)
+    r.s.on_command(UP, 0)
+    r.t = PERIOD
+    assert r.s.tick(r.t).do in (Do.NOTHING, Do.STOP)     # still no frame: nothing moves
+    assert not r.s.activated
+    cmd = r.period()                                     # a frame, no zero in force
+    assert cmd.do is Do.ACTIVATE and cmd.tare
+    r.s.activation_done(r.t, tared=True)
+    for _ in range(3):
+        cmd = r.period()
+    assert cmd.do is Do.SERVO and r.published[-1]
+
+
+def test_a_zero_in_force_at_start_up_is_a_hold_not_a_tare() -> None:
+    """A bridge restarted after a crash, the probe pressing 3 N: the controller's zero (taken
+    by the last session) hides it; a new tare would too. Hold until a tare in the air."""
+    r = Rig()
+    r.s.on_link(0, up=True)
+    r.s.activation_done(0, tared=r.s.tick(0).tare)
+    r.t += PERIOD
+    v = r.s.on_state(frame(ft_raw=(0.0, 0.0, 3.0, 0.0, 0.0, 0.0),
+                           ft=(0.0, 0.0, 0.01, 0.0, 0.0, 0.0)), r.t)
+    assert 'did not take' in v.alarm and 'fr5/tare' in v.alarm and not v.publish_wrench
+    for _ in range(100):
+        cmd = r.period(ft_raw=(0.0, 0.0, 3.0, 0.0, 0.0, 0.0))
+        assert cmd.do in (Do.NOTHING, Do.STOP), cmd
+        assert not r.published[-1]
+    assert r.s.held == HELD_ZERO and r.s.status_codes() == (RESTART_MAIN_CODE, ZERO_SUB_CODE)
+    r.s.request_stop(r.t)                                # a weaker hold does not replace it
+    assert r.s.held == HELD_ZERO
+    d = r.s.request_enable(r.t)
+    assert not d.ok and 'fr5/tare' in d.message
+    assert r.s.request_tare(r.t).ok                      # lifted by the operator, tared
+    r.s.tare_done(r.t)
+    d = r.s.request_enable(r.t)
+    assert d.ok and not d.tare
+    r.s.activation_done(r.t, tared=False)
+    assert r.s.status_codes() == (0, 0)
+    for _ in range(3):
+        cmd = r.period()
+    assert cmd.do is Do.SERVO and r.published[-1]
+
+
 def test_restart_evidence_rules() -> None:
     assert restart_evidence(None, Fingerprint(0, 0), TOOL) == ''
     assert 'counter went back from 40 to 0' in restart_evidence(
@@ -490,6 +540,7 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
         self.restart_since_consent = False
         self.restart_since_tare = False
         self.restarts = 0
+        self.zero_seen = False
 
     def _check(self, cmd) -> None:
         moving = cmd.do is Do.SERVO
@@ -505,15 +556,22 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
         if self.s.restarts > self.restarts:             # a new detection
             self.restarts = self.s.restarts
             self.restart_since_consent = self.restart_since_tare = True
+        if self.s.zero_pending and not self.zero_seen:  # a zero it did not take: the same
+            self.zero_seen = True
+            self.restart_since_consent = self.restart_since_tare = True
 
     @rule(dt_ms=st.integers(1, 300), estop=st.booleans(), fault=st.booleans(),
-          reboot=st.booleans())
-    def state_frame(self, dt_ms: int, estop: bool, fault: bool, reboot: bool) -> None:
+          reboot=st.booleans(), zeroed=st.booleans())
+    def state_frame(self, dt_ms: int, estop: bool, fault: bool, reboot: bool,
+                    zeroed: bool) -> None:
         self.t += dt_ms * MS
         if reboot:                           # the controller streams its boot state from now
             self.count, self.tool = 0, 0
+        # zeroed: the controller's F/T carries a zero (pressing 3 N raw, 0.2 N after it).
+        ft = dict(ft_raw=(0.0, 0.0, 3.0, 0.0, 0.0, 0.0), ft=(0.0, 0.0, 0.2, 0.0, 0.0, 0.0)) \
+            if zeroed else {}
         v = self.s.on_state(frame(estop=estop, main_code=int(fault), tool_id=self.tool,
-                                  servo_cmd_count=self.count), self.t)
+                                  servo_cmd_count=self.count, **ft), self.t)
         if estop:
             self.estop_since_consent = True
         self._seen_restart()
@@ -540,6 +598,7 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
         elif cmd.do is Do.SERVO:
             self.count += 1
 
+
     @precondition(lambda self: self.pending is not None)
     @rule(ok=st.booleans(), refused=st.booleans())
     def finish_activation(self, ok: bool, refused: bool) -> None:
@@ -548,6 +607,7 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
         if ok:
             self.s.activation_done(self.t, tared=tare)
             if tare:
+                assert not self.restart_since_tare, 'tared by itself after a restart or zero'
                 self.restart_since_tare = False
             self.tool = CFG.tool_id
         else:
@@ -590,7 +650,8 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
     @invariant()
     def holds_are_consistent(self) -> None:
         if self.estop_since_consent or self.restart_since_consent:
-            assert self.s.held in (HELD_ESTOP, HELD_RESTART, HELD_DISABLED, HELD_STOPPED)
+            assert self.s.held in (HELD_ESTOP, HELD_RESTART, HELD_ZERO, HELD_DISABLED,
+                                   HELD_STOPPED)
 
 
 NoMotionWithoutConsent.TestCase.settings = settings(max_examples=300, stateful_step_count=60,
