@@ -55,6 +55,7 @@ class FaultInjector:
         self._corrupt: list[str] = []
         self._stall_until: float | None = None  # monotonic s; inf = until resume
         self.rpc_delay_s = 0.0
+        self.rpc_down = False                   # the XML-RPC link cut: connections reset
         self._rng = random.Random(0x5A5A)
 
     def corrupt_frames(self, n: int = 1, kind: str = 'checksum') -> None:
@@ -78,6 +79,15 @@ class FaultInjector:
     def rpc_delay(self, seconds: float) -> None:
         """Delay every XML-RPC reply by ``seconds`` (the call still executes first); 0 clears."""
         self.rpc_delay_s = max(0.0, float(seconds))
+
+    def set_rpc_link(self, up: bool) -> None:
+        """Cut (False) or restore (True) the XML-RPC link: while cut, open connections are shut
+        and every new one is closed unanswered (the client's call fails on the link; a call in
+        flight may have executed), as when the cable to the controller is pulled and the
+        client's reconnects are reset."""
+        self.rpc_down = not up
+        if not up and self._emu._rpc is not None:
+            self._emu._rpc.close_connections()
 
     def drop_state_clients(self) -> None:
         """Close every 20004 connection (clients may reconnect)."""
@@ -114,6 +124,12 @@ class _RpcHandler(SimpleXMLRPCRequestHandler):
     def log_message(self, format: str, *args: Any) -> None:
         LOG.debug('xmlrpc %s', format % args)
 
+    def do_POST(self) -> None:
+        if self.server._emu.inject.rpc_down:    # cut while this connection was open: no reply
+            self.close_connection = True
+            return
+        super().do_POST()
+
 
 class _RpcServer(socketserver.ThreadingMixIn, SimpleXMLRPCServer):
     daemon_threads = False  # server_close() joins the handler threads
@@ -128,6 +144,9 @@ class _RpcServer(socketserver.ThreadingMixIn, SimpleXMLRPCServer):
                          encoding='utf-8')
 
     def process_request(self, request: Any, client_address: Any) -> None:
+        if self._emu.inject.rpc_down:
+            self.shutdown_request(request)      # the link is cut (FaultInjector.set_rpc_link)
+            return
         with self._conns_lock:
             self._conns.add(request)
         super().process_request(request, client_address)

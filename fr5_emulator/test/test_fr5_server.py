@@ -418,6 +418,24 @@ def test_rpc_delay_lets_a_client_time_out(emu):
         assert p.GetRobotMotionDone() == [0, 1]
 
 
+def test_a_cut_rpc_link_fails_calls_on_open_and_new_connections_until_restored(emu):
+    keep = http.client.HTTPConnection('127.0.0.1', emu.rpc_port, timeout=2.0)
+    body = xmlrpc.client.dumps((), 'GetRobotMotionDone').encode()
+    keep.request('POST', '/RPC2', body)
+    assert xmlrpc.client.loads(keep.getresponse().read())[0] == ([0, 1],)
+    emu.inject.set_rpc_link(False)
+    with pytest.raises((http.client.HTTPException, OSError)):     # the open connection
+        keep.request('POST', '/RPC2', body)
+        keep.getresponse()
+    keep.close()
+    with pytest.raises((http.client.HTTPException, OSError)):     # and a new one
+        with xmlrpc.client.ServerProxy(f'http://127.0.0.1:{emu.rpc_port}') as p:
+            p.GetRobotMotionDone()
+    emu.inject.set_rpc_link(True)
+    with xmlrpc.client.ServerProxy(f'http://127.0.0.1:{emu.rpc_port}') as p:
+        assert p.GetRobotMotionDone() == [0, 1]
+
+
 # ---------------------------------------------------------------- 8080 and lifecycle
 def test_text_port_stop(emu, rpc):
     rpc.ServoMoveStart()
