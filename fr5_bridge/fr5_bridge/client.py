@@ -4,7 +4,10 @@
   timeout; calls are serialised by one lock (the controller is a single-writer channel). Errors
   are typed (:mod:`fr5_bridge.errors`, base :class:`~fr5_bridge.errors.ControllerRpcError`):
   :class:`RpcTimeout`, :class:`RpcFault` (XML-RPC faults such as -506 unknown method, -502 bad
-  arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError`.
+  arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError` (also a
+  reply that does not parse, a fault without an int code, or one over ``MAX_REPLY_BYTES``).
+  Nothing else comes out of a reply, whatever its bytes (``benchmarks/fuzz.py --target
+  xmlrpc``).
 - :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with the shared
   link monitor's exponential back-off (:mod:`rus_common.link`) and hands every valid frame to a
   callback with its host monotonic receive time.
@@ -32,14 +35,24 @@ __all__ = ['LinkEvent', 'RpcCallError', 'RpcClient', 'RpcFault', 'RpcLinkError',
 
 _log = logging.getLogger(__name__)
 
+# The controller's replies are a few hundred bytes (the largest, a getter of a few dozen
+# values, well under 10 kB); more is not a reply to read into memory.
+MAX_REPLY_BYTES = 1 << 20
+
+
+def _refuse_doctype(*args: Any) -> None:
+    raise ValueError('a DOCTYPE in an XML-RPC reply')
+
 
 class _TimeoutTransport(xmlrpc.client.Transport):
     """HTTP/1.1 transport that keeps one connection open and applies a socket timeout.
 
     ``xmlrpc.client.Transport`` already caches its connection between requests; this adds the
     timeout (applied when the connection is made) and disables Nagle so a small request is not
-    held back behind the previous one's ACK.
+    held back behind the previous one's ACK. Reading a reply is bounded (:meth:`parse_response`).
     """
+
+    accept_gzip_encoding = False     # the controller never compresses; do not invite it
 
     def __init__(self, timeout_s: float) -> None:
         super().__init__()
@@ -52,6 +65,47 @@ class _TimeoutTransport(xmlrpc.client.Transport):
             conn.connect()
             conn.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         return conn
+
+    def getparser(self) -> tuple[Any, xmlrpc.client.Unmarshaller]:
+        """The stdlib's expat parser, refusing any DOCTYPE: XML-RPC has none, and a DTD's
+        entities can expand a small reply into megabytes (expat's own amplification guard
+        lets about 8 MB through)."""
+        parser, unmarshaller = super().getparser()
+        expat = getattr(parser, '_parser', None)
+        if expat is not None:
+            expat.StartDoctypeDeclHandler = _refuse_doctype
+        return parser, unmarshaller
+
+    def parse_response(self, response: http.client.HTTPResponse) -> tuple:
+        """The reply's values, as ``xmlrpc.client.Transport.parse_response`` reads them, but
+        bounded and with one error type: a body over :data:`MAX_REPLY_BYTES` or a compressed one
+        and anything the XML parser or the unmarshaller refuses (expat's ``ExpatError``, and the
+        ``ValueError``, ``TypeError``, ``IndexError`` of a wrong value, a broken struct or a
+        fault without its members) raise ``xmlrpc.client.ResponseError``; a body still arriving
+        ``timeout_s`` after the headers (a trickle that never trips the socket timeout) raises
+        ``TimeoutError``. A well-formed fault stays an ``xmlrpc.client.Fault``."""
+        if response.getheader('Content-Encoding', ''):
+            raise xmlrpc.client.ResponseError(
+                f"reply with Content-Encoding {response.getheader('Content-Encoding')!r:.40}")
+        parser, unmarshaller = self.getparser()
+        size = 0
+        deadline = time.monotonic() + self.timeout_s
+        try:
+            while data := response.read(1024):
+                size += len(data)
+                if size > MAX_REPLY_BYTES:
+                    raise xmlrpc.client.ResponseError(f'reply over {MAX_REPLY_BYTES} bytes')
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f'reply still arriving after {self.timeout_s:g} s')
+                parser.feed(data)
+            parser.close()
+            return unmarshaller.close()
+        except (xmlrpc.client.Fault, xmlrpc.client.ResponseError, OSError,
+                http.client.HTTPException):
+            raise
+        except Exception as exc:  # the parser and unmarshaller raise many types on bad input
+            raise xmlrpc.client.ResponseError(
+                f'malformed reply: {type(exc).__name__}: {exc!s:.200}') from None
 
 
 class RpcClient:
@@ -85,7 +139,12 @@ class RpcClient:
                 result = getattr(self._proxy, method)(*params)
             except xmlrpc.client.Fault as exc:
                 self.failures += 1
-                raise RpcFault(method, int(exc.faultCode), str(exc.faultString)) from None
+                code = exc.faultCode
+                if isinstance(code, bool) or not isinstance(code, int):
+                    self._transport.close()
+                    raise RpcLinkError(method, 'malformed fault: a faultCode of type '
+                                       f'{type(code).__name__}') from None
+                raise RpcFault(method, code, str(exc.faultString)) from None
             except TimeoutError:
                 self.timeouts += 1
                 self._transport.close()
@@ -114,7 +173,8 @@ class RpcClient:
         A bare int reply (some firmware answers an error that way) is an error code.
         """
         result = self.call(method, *params)
-        if isinstance(result, (list, tuple)) and result and isinstance(result[0], int):
+        if isinstance(result, (list, tuple)) and result and isinstance(result[0], int) \
+                and not isinstance(result[0], bool):
             if result[0] != 0:
                 raise RpcCallError(method, int(result[0]))
             return list(result[1:])

@@ -35,7 +35,8 @@ class RpcTimeout(ControllerRpcError):
 
 
 class RpcLinkError(ControllerRpcError):
-    """The connection could not be made or broke (refused, reset, malformed HTTP).
+    """The connection could not be made or broke (refused, reset, malformed HTTP), or the reply
+    could not be read (not XML-RPC, a fault without an int code, larger than the bridge reads).
 
     ``refused``: the host answered but nothing listens on the port (ECONNREFUSED).
     """
