@@ -11,11 +11,30 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
 from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any, TypeVar
 
 T = TypeVar('T')
+
+# A parameter file is a few kB; anything this large is not one to parse.
+MAX_PARAMS_FILE_BYTES = 1 << 20
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother = 2, 60, 60
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 4
+
+
+def describe(value: Any) -> str:
+    """A bounded repr of a configured value for an error message: a YAML alias can make a list
+    of millions of items, and ``repr`` of an int of more than 4300 digits raises."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f'an integer of {value.bit_length()} bits'
+    try:
+        return _REPR.repr(value)
+    except ValueError:              # a huge int inside a container
+        return f'a {type(value).__name__}'
 
 
 class ParameterValueError(ValueError):
@@ -59,24 +78,28 @@ def validate(instance: Any) -> None:
         kind = type(f.default)
         if kind is float:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterValueError(f.name, f'expected a number, got {value!r}')
+                raise ParameterValueError(f.name, f'expected a number, got {describe(value)}')
+            if isinstance(value, int) and value.bit_length() > 1000:
+                raise ParameterValueError(f.name, f'{describe(value)} does not fit a float')
             if not math.isfinite(value):
                 raise ParameterValueError(f.name, f'must be finite, got {value!r}')
         elif kind is bool and not isinstance(value, bool):
-            raise ParameterValueError(f.name, f'expected true/false, got {value!r}')
+            raise ParameterValueError(f.name, f'expected true/false, got {describe(value)}')
         elif kind is int and (isinstance(value, bool) or not isinstance(value, int)):
-            raise ParameterValueError(f.name, f'expected an integer, got {value!r}')
+            raise ParameterValueError(f.name, f'expected an integer, got {describe(value)}')
         elif kind is str and not isinstance(value, str):
-            raise ParameterValueError(f.name, f'expected a string, got {value!r}')
+            raise ParameterValueError(f.name, f'expected a string, got {describe(value)}')
         lo, hi = f.metadata.get('minimum'), f.metadata.get('maximum')
         unit = f" {f.metadata['unit']}" if f.metadata.get('unit') else ''
         if lo is not None and value < lo:
-            raise ParameterValueError(f.name, f'{value}{unit} is below the limit {lo}{unit}')
+            raise ParameterValueError(f.name, f'{describe(value)}{unit} is below the limit '
+                                      f'{lo}{unit}')
         if hi is not None and value > hi:
-            raise ParameterValueError(f.name, f'{value}{unit} exceeds the limit {hi}{unit}')
+            raise ParameterValueError(f.name, f'{describe(value)}{unit} exceeds the limit '
+                                      f'{hi}{unit}')
         allowed = allowed_values(f)
         if allowed is not None and value not in allowed:
-            raise ParameterValueError(f.name, f'{value!r} is not one of '
+            raise ParameterValueError(f.name, f'{describe(value)} is not one of '
                                       f'{", ".join(map(str, allowed))}')
 
 
@@ -85,22 +108,65 @@ def from_params_file(schema: type[T], path: str | Path, node: str,
     """Build ``schema`` from a ROS 2 parameter file (``node: ros__parameters: ...``), the way a
     node started with ``--params-file`` would see it, for compositions without ROS (the lockstep
     runner, offline tools). Keys the schema does not have are a :class:`ConfigError`, as on a
-    node."""
+    node.
+
+    Every problem is a :class:`ConfigError` whose message starts with the path (and names the
+    parameter where there is one): an unreadable file, one over :data:`MAX_PARAMS_FILE_BYTES`,
+    not UTF-8, not YAML (libyaml's parser where PyYAML has it, which also caps nesting at 1000
+    levels), a document or block that is not a mapping, a parameter name that is not a string,
+    an integer too large for a float field, a value the schema refuses. Nothing else is raised,
+    whatever the file holds (``benchmarks/fuzz.py --target params``)."""
     import yaml  # a lazy import: the node half never needs it
 
-    with open(path, encoding='utf-8') as f:
-        doc = yaml.safe_load(f) or {}
+    try:
+        with open(path, 'rb') as f:
+            raw = f.read(MAX_PARAMS_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(f'{path}: cannot read: {exc}') from None
+    if len(raw) > MAX_PARAMS_FILE_BYTES:
+        raise ConfigError(f'{path}: larger than {MAX_PARAMS_FILE_BYTES} bytes')
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f'{path}: not UTF-8 ({exc.reason} at byte {exc.start})') from None
+    # libyaml where available: PyYAML's pure-Python parser takes seconds on a few hundred
+    # nested brackets and recurses without a limit.
+    loader = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+    try:
+        doc = yaml.load(text, Loader=loader)
+    except (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError) as exc:
+        # ValueError: an int of more than 4300 digits, a bad timestamp
+        raise ConfigError(f'{path}: not valid YAML: {str(exc)[:300]}') from None
+    doc = {} if doc is None else doc
+    if not isinstance(doc, dict):
+        raise ConfigError(f'{path}: expected a mapping of node names, got {describe(doc)}')
     block = doc.get(node) or doc.get('/' + node) or {}
-    values = dict(block.get('ros__parameters') or {})
+    if not isinstance(block, dict):
+        raise ConfigError(f'{path}: {node}: expected a mapping with ros__parameters, got '
+                          f'{describe(block)}')
+    values = block.get('ros__parameters') or {}
+    if not isinstance(values, dict):
+        raise ConfigError(f'{path}: {node}: ros__parameters: expected a mapping of parameter '
+                          f'names, got {describe(values)}')
+    values = dict(values)
     values.update(overrides or {})
+    for k in values:
+        if not isinstance(k, str):
+            raise ConfigError(f'{path}: {node}: parameter name {describe(k)} is not a string')
     names = {f.name: f for f in dataclasses.fields(schema)}
     unknown = sorted(set(values) - set(names))
     if unknown:
-        raise ConfigError(f'{path}: {node}: no such parameter(s): {", ".join(unknown)}')
+        shown = ', '.join(describe(k)[1:-1] for k in unknown[:8])
+        more = f' and {len(unknown) - 8} more' if len(unknown) > 8 else ''
+        raise ConfigError(f'{path}: {node}: no such parameter(s): {shown}{more}')
     for k, v in values.items():
         if isinstance(names[k].default, float) and isinstance(v, int) \
                 and not isinstance(v, bool):
-            values[k] = float(v)
+            try:
+                values[k] = float(v)
+            except OverflowError:
+                raise ConfigError(f"{path}: parameter '{k}': {describe(v)} does not fit a "
+                                  'float') from None
     try:
         return schema(**values)
     except ParameterValueError as exc:
