@@ -171,7 +171,10 @@ _STRUCTS: Mapping[str, tuple[int, struct.Struct, int]] = {
 
 def pack_frame(values: Mapping[str, object], frame_cnt: int,
                frame_size: int = FRAME_SIZE) -> bytes:
-    """One frame of ``frame_size`` bytes from field values (missing fields are zero)."""
+    """One frame of ``frame_size`` bytes from field values (missing fields are zero).
+
+    ``ValueError`` for a frame size the reference does not list, a vector of the wrong length or
+    an integer outside its field's range (a u8 field given 300)."""
     if frame_size not in FRAME_SIZES:
         raise ValueError(f'frame_size {frame_size} not one of {sorted(FRAME_SIZES)}')
     end = frame_size - 2
@@ -181,13 +184,16 @@ def pack_frame(values: Mapping[str, object], frame_cnt: int,
         off, st, n = _STRUCTS[name]
         if off + st.size > end:
             continue  # not in this (older) layout
-        if n == 1:
-            st.pack_into(buf, off, v if st.format[-1] in 'df' else int(v))  # type: ignore
-        else:
-            seq = np.asarray(v, dtype=float).reshape(-1).tolist()
-            if len(seq) != n:
-                raise ValueError(f'field {name} needs {n} values, got {len(seq)}')
-            st.pack_into(buf, off, *(seq if st.format[-1] in 'df' else map(int, seq)))
+        try:
+            if n == 1:
+                st.pack_into(buf, off, v if st.format[-1] in 'df' else int(v))  # type: ignore
+            else:
+                seq = np.asarray(v, dtype=float).reshape(-1).tolist()
+                if len(seq) != n:
+                    raise ValueError(f'field {name} needs {n} values, got {len(seq)}')
+                st.pack_into(buf, off, *(seq if st.format[-1] in 'df' else map(int, seq)))
+        except struct.error as exc:        # an integer outside its field's range
+            raise ValueError(f'field {name}: {exc}') from None
     return bytes(buf) + struct.pack('<H', checksum(buf))
 
 

@@ -137,3 +137,11 @@ def test_older_frame_sizes_are_prefixes_plus_checksum(size):
 def test_unknown_frame_size_is_refused():
     with pytest.raises(ValueError):
         StatePacker(frame_size=777)
+
+
+@pytest.mark.parametrize(('name', 'value'), [('main_code', 2**31), ('program_state', 300),
+                                             ('EmergencyStop', -1), ('servoJCmdNum', -2**40)])
+def test_an_integer_outside_its_field_is_a_value_error_naming_it(name, value):
+    # struct.error before (found by benchmarks/fuzz.py --target fr5_state_emulator)
+    with pytest.raises(ValueError, match=name):
+        pack_frame({name: value}, 0)
