@@ -144,7 +144,9 @@ class RpcClient:
                     self._transport.close()
                     raise RpcLinkError(method, 'malformed fault: a faultCode of type '
                                        f'{type(code).__name__}') from None
-                raise RpcFault(method, code, str(exc.faultString)) from None
+                text = exc.faultString     # str() of a deeply nested value recurses
+                raise RpcFault(method, code, text if isinstance(text, str)
+                               else f'(a faultString of type {type(text).__name__})') from None
             except TimeoutError:
                 self.timeouts += 1
                 self._transport.close()

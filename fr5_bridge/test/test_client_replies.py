@@ -11,7 +11,14 @@ from collections.abc import Iterator
 
 import pytest
 
-from fr5_bridge.client import MAX_REPLY_BYTES, RpcCallError, RpcClient, RpcLinkError, RpcTimeout
+from fr5_bridge.client import (
+    MAX_REPLY_BYTES,
+    RpcCallError,
+    RpcClient,
+    RpcFault,
+    RpcLinkError,
+    RpcTimeout,
+)
 
 HEAD = '<?xml version="1.0"?><methodResponse>'
 
@@ -47,7 +54,12 @@ class Server:
                 continue
             with conn:
                 try:
-                    conn.recv(65536)
+                    request = b''
+                    while b'</methodCall>' not in request:     # the whole request
+                        chunk = conn.recv(65536)
+                        if not chunk:
+                            break
+                        request += chunk
                     pieces = self.reply if isinstance(self.reply, list) else [self.reply]
                     for piece in pieces:
                         conn.sendall(piece)
@@ -86,6 +98,18 @@ def test_a_malformed_reply_is_a_link_error(server: Server, body: bytes) -> None:
     with pytest.raises(RpcLinkError):
         rpc.call('GetActualTCPPose', 0)
     rpc.close()
+
+
+def test_a_fault_with_a_deeply_nested_string_is_a_fault(server: Server) -> None:
+    nested = '<array><data><value>' * 3000 + '<int>0</int>' + '</value></data></array>' * 3000
+    server.reply = _http(_xml('<fault><value><struct><member><name>faultCode</name><value>'
+                              '<int>-502</int></value></member><member><name>faultString'
+                              f'</name><value>{nested}</value></member></struct></value>'
+                              '</fault>'))
+    rpc = RpcClient('127.0.0.1', server.port, 1.0)
+    with pytest.raises(RpcFault) as err:           # RecursionError from str() before
+        rpc.call('GetActualTCPPose', 0)
+    assert err.value.code == -502
 
 
 def test_an_entity_bomb_is_refused_before_it_expands(server: Server) -> None:
