@@ -83,7 +83,8 @@ class ReadReport:
     ended before its footer (a crashed or still-open writer) or has unreadable data.
     ``error``: what stopped the reading or was skipped, ``''`` for a clean bag.
     ``last_log_time_ns``: the latest log time yielded. ``valid_bytes``: bytes of the files that
-    parsed; ``corrupt_chunks``: complete chunks skipped for failing their checks."""
+    parsed; ``corrupt_chunks``: complete chunks skipped for failing their checks, or missing
+    from the data section though the summary lists them."""
 
     messages: int
     truncated: bool
@@ -128,6 +129,9 @@ class McapScan:
         self.problem = ''
         self.notes: list[str] = []
         self.valid_bytes = 0
+        self.chunk_records = 0          # chunk records the scan found
+        self.indexed_chunks = 0         # chunk index records in the summary
+        self.lost_chunks = 0            # listed in the summary, not found: a damaged header
         self._summary_records: list[tuple[int, bytes]] = []
         try:
             with open(path, 'rb') as f:
@@ -190,6 +194,9 @@ class McapScan:
                                               body + h.data_offset, h.compressed_size,
                                               h.compression, h.uncompressed_size,
                                               h.uncompressed_crc, False))
+                    self.chunk_records += 1
+                elif op == rec.OP_CHUNK_INDEX:
+                    self.indexed_chunks += 1
                 elif op == rec.OP_MESSAGE and not in_summary:
                     content = f.read(min(length, _MSG_HEAD))
                     if len(content) < _MSG_HEAD:
@@ -221,6 +228,7 @@ class McapScan:
                         return
                     self.valid_bytes = self.size
                     self.complete = True
+                    self._check_chunk_count()
                     if body + length + len(tail) != self.size:
                         self.problem = f'{self.path}: data after the closing magic bytes'
                     return
@@ -229,6 +237,16 @@ class McapScan:
                 return
             pos = body + length
             f.seek(pos)
+
+    def _check_chunk_count(self) -> None:
+        """A chunk whose record header is damaged (its opcode turned into another, or a
+        length before it that skips it) is passed over by the scan like any record it does not
+        read; the summary's chunk index says it was there."""
+        if self.indexed_chunks > self.chunk_records:
+            self.lost_chunks = self.indexed_chunks - self.chunk_records
+            self.notes.append(f'{self.path}: the summary lists {self.indexed_chunks} chunks, the '
+                              f'data section holds {self.chunk_records}: {self.lost_chunks} '
+                              'chunk(s) with a damaged record header and their messages missing')
 
     def _trust_summary(self, f: BinaryIO, summary_start: int, crc_end: int, crc: int) -> None:
         """Schema and channel records outside chunks carry no CRC of their own; the summary's
@@ -370,10 +388,11 @@ class BagReader:
         r = self._run
         problems = [s.problem for s in self.scans if s.problem]
         problems += [n for s in self.scans for n in s.notes]
+        corrupt = r.corrupt + sum(s.lost_chunks for s in self.scans)
         return ReadReport(
-            messages=r.messages, truncated=self.truncated or r.corrupt > 0,
+            messages=r.messages, truncated=self.truncated or corrupt > 0,
             error='; '.join([*problems, *r.notes]), last_log_time_ns=r.last,
-            valid_bytes=sum(s.valid_bytes for s in self.scans), corrupt_chunks=r.corrupt)
+            valid_bytes=sum(s.valid_bytes for s in self.scans), corrupt_chunks=corrupt)
 
     def messages(self, topics: Iterable[str] | None = None, *, start_ns: int | None = None,
                  stop_ns: int | None = None) -> Iterator[BagMessage]:
