@@ -175,6 +175,8 @@ class SessionRunner:
             self.on_change()
         elif cmd.do is Do.SERVO:
             self._servo(cmd.increment, cmd.start)
+        elif cmd.do is Do.TARE:
+            self._startup_tare()
 
     def _servo(self, increment: Sequence[float], start: bool) -> None:
         try:
@@ -222,6 +224,24 @@ class SessionRunner:
                       f'tool frame, state every {s.cfg.state_period_ms} ms')
         self.on_change()
         return True, 'activated'
+
+    def _startup_tare(self) -> None:
+        s = self.session
+        try:
+            self._run(tare_calls(s.cfg))
+        except ControllerRpcError as exc:
+            self.rpc_errors += 1
+            with self.lock:
+                text, new, alarm = s.startup_tare_failed(self.clock_ns(), exc)
+            self._alarm(alarm)
+            if new:
+                self.log.error(f'start-up tare: {text}')
+            self.on_change()
+            return
+        with self.lock:
+            s.startup_tare_done(self.clock_ns())
+        self.log.info('F/T tared in the working pose (tare_at_start)')
+        self.on_change()
 
     def _run(self, calls: Sequence[Call]) -> dict:
         return run_calls(calls, self.rpc, sleep=self.sleep, note=self.log.warn)

@@ -214,6 +214,8 @@ class Do(enum.Enum):
     ACTIVATE = 'activate'      # run activation_calls(cfg, tare); report activation_done/failed
     STOP = 'stop'              # STOP_CALLS (servo just stopped)
     SERVO = 'servo'            # (ServoMoveStart if start, then) ServoCart(increment)
+    TARE = 'tare'              # the start-up tare after an activation without it (tare_calls);
+                               # report tare_done / startup_tare_failed
 
 
 class Command(NamedTuple):
@@ -434,11 +436,15 @@ class BridgeSession:
             h = h._replace(activated=False)
         elif (not self.activated and self.cfg.auto_enable and not self.held
               and self._backoff.ready(t_ns) and (self._first_activation or not unfit)):
-            # The start-up tare needs a first frame (is a zero already in force?). Without
-            # one, this first activation only probes the controller: without fresh state the
-            # next tick ends it, and the one after the first frame tares.
+            # The start-up tare needs a first frame (is a zero already in force?): without
+            # one yet, the activation goes without it and TARE follows.
             return Command(Do.ACTIVATE,
                            tare=self._startup_tare_pending and self.last_state is not None)
+        elif self.activated and self._startup_tare_pending:
+            # No servo before the start-up tare (the servo never started: this comes first).
+            if self.last_state is None:
+                return Command(Do.NOTHING, reason='waiting_for_the_first_frame')
+            return Command(Do.TARE)
         step = self.watchdog.step(t_ns, h)
         if step.transition is Transition.STOP:
             return Command(Do.STOP, reason=step.reason)
@@ -447,13 +453,24 @@ class BridgeSession:
         return Command(Do.NOTHING, reason=step.reason)
 
     def activation_done(self, t_ns: int, tared: bool) -> None:
-        self.activated = True
+        """The activation's calls succeeded. A restart or a foreign zero detected while they
+        ran (by the state thread) outranks them: the session stays inactive and their tare
+        does not count (it may have been taken in contact)."""
         self.rpc_ok = True
         self._first_activation = False
         self._armed = True
         self.last_activation_error = ''
         self._backoff.reset()
+        if self.held in STRONG_HOLDS:
+            return
+        self.activated = True
         if tared:
+            self.tare_done(t_ns)
+
+    def startup_tare_done(self, t_ns: int) -> None:
+        """The start-up tare (TARE) succeeded; as in :meth:`activation_done`, not if a restart
+        or a foreign zero was detected meanwhile."""
+        if self.held not in STRONG_HOLDS:
             self.tare_done(t_ns)
 
     def activation_failed(self, t_ns: int, exc: ControllerRpcError) -> tuple[str, bool, str]:
@@ -464,6 +481,12 @@ class BridgeSession:
         self.last_activation_error = f'{exc}'
         self._backoff.failed(t_ns)
         return text, new, alarm
+
+    def startup_tare_failed(self, t_ns: int, exc: ControllerRpcError) -> tuple[str, bool, str]:
+        """The start-up tare (TARE) failed: the session ends and the activation, with the tare,
+        runs again after the back-off. Returns as :meth:`activation_failed`."""
+        self.activated = False
+        return self.activation_failed(t_ns, exc)
 
     def servo_failed(self, t_ns: int, exc: ControllerRpcError) -> str:
         """ServoMoveStart or ServoCart failed: servo off, session over, retry with back-off."""
@@ -489,7 +512,8 @@ class BridgeSession:
         self._first_activation = False
         self._backoff.reset()
         was = self.watchdog.force_stop(t_ns, 'reactivating')
-        return Decision(True, stop_first=was, activate=True, tare=self._startup_tare_pending)
+        return Decision(True, stop_first=was, activate=True,
+                        tare=self._startup_tare_pending and self.last_state is not None)
 
     def request_disable(self, t_ns: int) -> bool:
         """``fr5/enable false``: hold; True if servo was active (the node stops it)."""

@@ -299,7 +299,8 @@ def test_stale_command_stream_trips_the_watchdog(rig) -> None:
 
 def test_services_tare_stop_enable(rig) -> None:
     r = rig()
-    assert r.spin(lambda: r.node.activated, 3.0)
+    # Activated, and the start-up tare done (after the first frame: no zero was in force).
+    assert r.spin(lambda: r.node.activated and r.node.runner.session.tare_valid, 3.0)
     assert r.call(Trigger, 'fr5/tare', Trigger.Request()).success
     zero = [c[1][0] for c in r.ctrl.calls if c[0] == 'FT_SetZero']
     assert zero == [0, 1, 0, 1]                      # the start-up tare, then the service's

@@ -372,15 +372,24 @@ def test_the_start_up_tare_waits_for_a_first_frame_and_no_servo_runs_before_it()
     assert cmd.do is Do.ACTIVATE and not cmd.tare
     r.s.activation_done(0, tared=False)
     r.s.on_command(UP, 0)
-    r.t = PERIOD
-    assert r.s.tick(r.t).do in (Do.NOTHING, Do.STOP)     # still no frame: nothing moves
-    assert not r.s.activated
-    cmd = r.period()                                     # a frame, no zero in force
-    assert cmd.do is Do.ACTIVATE and cmd.tare
-    r.s.activation_done(r.t, tared=True)
+    assert r.period().do is Do.TARE                      # a frame, no zero in force: tare,
+    assert r.period().do is Do.TARE                      # and no servo before it
+    r.s.tare_done(r.t)
     for _ in range(3):
         cmd = r.period()
     assert cmd.do is Do.SERVO and r.published[-1]
+
+
+def test_a_failed_start_up_tare_ends_the_session_and_retries_with_the_activation() -> None:
+    r = Rig()
+    r.s.on_link(0, up=True)
+    r.s.activation_done(0, tared=r.s.tick(0).tare)
+    assert r.period().do is Do.TARE
+    r.s.startup_tare_failed(r.t, RpcTimeout('FT_SetZero', 0.5))
+    assert not r.s.activated and not r.s.tare_valid
+    cmds = [r.period() for _ in range(200)]
+    assert all(c.do is not Do.SERVO for c in cmds)
+    assert any(c.do is Do.ACTIVATE and c.tare for c in cmds)     # after the back-off
 
 
 def test_a_zero_in_force_at_start_up_is_a_hold_not_a_tare() -> None:
@@ -597,6 +606,9 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
             self.pending = ('auto', cmd.tare)
         elif cmd.do is Do.SERVO:
             self.count += 1
+        elif cmd.do is Do.TARE:                          # the start-up tare, done at once
+            assert not self.restart_since_tare, 'tared by itself after a restart or zero'
+            self.s.startup_tare_done(self.t)
 
 
     @precondition(lambda self: self.pending is not None)
@@ -606,9 +618,8 @@ class NoMotionWithoutConsent(RuleBasedStateMachine):
         self.pending = None
         if ok:
             self.s.activation_done(self.t, tared=tare)
-            if tare:
-                assert not self.restart_since_tare, 'tared by itself after a restart or zero'
-                self.restart_since_tare = False
+            if self.restart_since_tare:                  # detected while it ran: not counted
+                assert not self.s.tare_valid and not self.s.activated
             self.tool = CFG.tool_id
         else:
             self.s.activation_failed(self.t, RpcLinkError('GetControllerIP', 'x',
