@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 EDGE = {
     'rus_common.params': 'declares schemas on a node (rcl_interfaces descriptors)',
     'rus_common.qos': 'rclpy QoS profiles by data class',
+    'rus_common.clock': 'the clock a node judges time by (rclpy Clock)',
     'rus_common.node_main': "the nodes' main()",
     'rus_common.images': 'builds sensor_msgs/Image',
     'rus_common.messages': 'builds geometry_msgs stamped messages',

@@ -19,10 +19,16 @@ per sample and node, and the nodes' logs):
   the last three samples against the median of the three at the end of the warm-up (start-up,
   the model's load and the first Find allocate; a leak grows after that);
 - **supervisor ticks**: the supervisor counts its own fixed-rate evaluations and those more
-  than two tick periods (16 ms at 125 Hz) after the one before (``safety/state``'s ``ticks``,
+  than two tick periods (16 ms at 125 Hz) after the one before (``safety/status``: ``ticks``,
   ``late_ticks``, ``max_tick_gap_s``): the stated bound is one whole period unevaluated;
 - the run as the monitor console scores it: time to the first task-relevant view, the fraction
-  held after it, |F| peak, the supervisor's retreats by reason; the syringe cycles done.
+  held after it, |F| peak, the supervisor's retreats by reason; the syringe cycles done;
+- **where the time goes**: each node's CPU (user + system, ``/proc/PID/stat``) after the warm-up,
+  in % of one core.
+
+``--load N`` runs N busy processes beside the stack (overload: two saturate these 2 cores), so
+the same numbers say what overload does: how often the supervisor retreated and why, its late
+ticks, and whether the view was still held.
 
 Exit 0 when every node is still running at the end, every node's memory grew less than
 ``--max-growth`` (5 %), the supervisor ticked at least 90 % of its nominal count, and |F| stayed
@@ -34,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import re
 import signal
@@ -46,6 +53,7 @@ from statistics import median
 
 import rclpy
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -73,7 +81,8 @@ class _Watcher(Node):
         self.lock = threading.Lock()
         self.monitor = Monitor()
         self.safety: SafetyState | None = None
-        self.first_state: tuple[float, int] | None = None    # (monotonic s, ticks) of the first
+        self.ticks: dict[str, float] | None = None             # the newest safety/status values
+        self.first_ticks: tuple[float, int] | None = None      # (monotonic s, ticks) of the first
         self.held = False
         self.features = 0
         self.syringe_pub = self.create_publisher(SyringeCommand, 'sim/syringe_cmd',
@@ -82,6 +91,8 @@ class _Watcher(Node):
         self.create_subscription(ImageFeatures, 'us/features', self._on_features, qos.sensor())
         self.create_subscription(SafetyState, 'safety/state', self._on_safety,
                                  qos.latched_state())
+        self.create_subscription(DiagnosticArray, 'safety/status', self._on_status,
+                                 qos.state_stream())
 
     def now_ns(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -101,10 +112,16 @@ class _Watcher(Node):
         now = self.now_ns()
         with self.lock:
             self.safety = msg
-            if self.first_state is None:
-                self.first_state = (time.monotonic(), msg.ticks)
             self.monitor.on_safety(now, msg.level, msg.reason)
             self.monitor.on_force(now, msg.force_norm_n)
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            values = {kv.key: float(kv.value) for kv in st.values}
+            with self.lock:
+                self.ticks = values
+                if self.first_ticks is None:
+                    self.first_ticks = (time.monotonic(), int(values['ticks']))
 
     def syringe(self, volume_ml: float, duration_s: float) -> None:
         msg = SyringeCommand(volume_ml=float(volume_ml), duration_s=float(duration_s))
@@ -122,6 +139,23 @@ def rss_kib(pid: int) -> int | None:
     except (FileNotFoundError, ProcessLookupError):
         return None
     return None
+
+
+def cpu_s(pid: int) -> float | None:
+    """The process's CPU time so far, user + system [s] (``/proc/PID/stat``); None once gone."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _busy(stop) -> None:
+    """One core's worth of other work (``--load``)."""
+    x = 0
+    while not stop.is_set():
+        for _ in range(100_000):
+            x = (x * 1103515245 + 12345) & 0xFFFFFFFF
 
 
 def node_pids(stderr_path: Path) -> dict[str, int]:
@@ -184,6 +218,12 @@ def run(args: argparse.Namespace) -> int:
     died: dict[str, float] = {}
     pids: dict[str, int] = {}
     cycle = SyringeCycle(watcher.syringe, args.fill_ml, args.fill_s, args.plateau_s)
+    cpu: dict[str, list[tuple[float, float]]] = {}
+    stop_load = multiprocessing.Event()
+    load = [multiprocessing.Process(target=_busy, args=(stop_load,), daemon=True)
+            for _ in range(args.load)]
+    for p in load:
+        p.start()
     t0 = time.monotonic()
     next_sample = 0.0
     next_print = args.print_s
@@ -197,11 +237,12 @@ def run(args: argparse.Namespace) -> int:
             if t >= next_sample:
                 next_sample += args.sample_s
                 for name, pid in pids.items():
-                    r = rss_kib(pid)
-                    if r is None:
+                    r, c = rss_kib(pid), cpu_s(pid)
+                    if r is None or c is None:
                         died.setdefault(name, t)
                     else:
                         memory.setdefault(name, []).append((t, r))
+                        cpu.setdefault(name, []).append((t, c))
             with watcher.lock:
                 held = watcher.held
             if cycle.start_s is not None or held or t >= args.warmup_s:
@@ -211,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
                 print(_line(t, watcher, cycle), flush=True)
             time.sleep(0.1)
         with watcher.lock:
-            state, first = watcher.safety, watcher.first_state
+            state, first = watcher.ticks, watcher.first_ticks
             summary = watcher.monitor.summary(watcher.now_ns())
             features = watcher.features
         end = time.monotonic()
@@ -219,6 +260,9 @@ def run(args: argparse.Namespace) -> int:
         # The ticks the supervisor owes from its first state to the end, at its rate.
         nominal = None if first is None else first[1] + (end - first[0]) * SUPERVISOR_RATE_HZ
     finally:
+        stop_load.set()
+        for p in load:
+            p.join(timeout=5)
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
             try:
@@ -236,6 +280,8 @@ def run(args: argparse.Namespace) -> int:
             for t, r in samples:
                 f.write(f'{name},{t:.1f},{r}\n')
     report = summarize(args, wall_s, memory, died, state, nominal, summary, features, cycle)
+    report['cpu_percent'] = cpu_percent(cpu, args.warmup_s)
+    report['load_processes'] = args.load
     (out / 'summary.json').write_text(json.dumps(report, indent=1), encoding='utf-8')
     print(format_report(report))
     return 0 if report['passed'] else 1
@@ -250,17 +296,28 @@ SUPERVISOR_RATE_HZ = float(
     _yaml('safety_supervisor.yaml')['safety_supervisor']['ros__parameters']['rate_hz'])
 
 
-def summarize(args, wall_s: float, memory: dict, died: dict, state: SafetyState | None,
+def cpu_percent(cpu: dict[str, list[tuple[float, float]]], warmup_s: float) -> dict:
+    """Each node's share of one core after the warm-up [%]: where the graph's time goes."""
+    out = {}
+    for name, samples in sorted(cpu.items()):
+        after = [(t, c) for t, c in samples if t >= warmup_s] or samples
+        (t_a, c_a), (t_b, c_b) = after[0], after[-1]
+        if t_b > t_a:
+            out[name] = round(100.0 * (c_b - c_a) / (t_b - t_a), 1)
+    return out
+
+
+def summarize(args, wall_s: float, memory: dict, died: dict, state: dict | None,
               nominal: float | None, summary: dict, features: int, cycle: SyringeCycle) -> dict:
     nodes = {name: growth(samples, args.warmup_s) for name, samples in sorted(memory.items())
              if len(samples) >= 2}
     nominal = round(nominal) if nominal is not None else None
     ticks = {'ticks': None, 'late_ticks': None, 'max_tick_gap_ms': None, 'retreats': None,
              'nominal': nominal}
-    if state is not None:
-        ticks.update(ticks=state.ticks, late_ticks=state.late_ticks,
-                     max_tick_gap_ms=round(state.max_tick_gap_s * 1e3, 1),
-                     retreats=state.retreat_count)
+    if state is not None:                    # the newest safety/status
+        ticks.update(ticks=int(state['ticks']), late_ticks=int(state['late_ticks']),
+                     max_tick_gap_ms=round(state['max_tick_gap_s'] * 1e3, 1),
+                     retreats=int(state['retreat_count']))
     failures = []
     missing = [n for n in STACK_NODES if n not in nodes]
     if died or missing:
@@ -291,6 +348,11 @@ def format_report(r: dict) -> str:
     for name, g in r['memory'].items():
         lines.append(f"  {name:24s} RSS {g['rss_warm_mib']:7.1f} -> {g['rss_end_mib']:7.1f} MiB "
                      f"({100 * g['growth']:+.2f} %, peak {g['rss_peak_mib']:.1f})")
+    if r.get('cpu_percent'):
+        lines.append('  CPU after the warm-up (% of one core): ' + ', '.join(
+            f'{n} {v:g}' for n, v in r['cpu_percent'].items())
+            + (f"; beside {r['load_processes']} busy processes" if r.get('load_processes')
+               else ''))
     s = r['supervisor']
     lines.append(f"  supervisor: {s['ticks']} ticks of {s['nominal']} nominal, {s['late_ticks']} "
                  f"late (> {r['late_tick_bound_ms']:g} ms after the one before), longest gap "
@@ -305,10 +367,10 @@ def format_report(r: dict) -> str:
 
 def _line(t: float, w: _Watcher, cycle: SyringeCycle) -> str:
     with w.lock:
-        s = w.safety
+        s, k = w.safety, w.ticks
         held = w.held
     level = '-' if s is None else f'level {s.level}{" " + s.reason if s.reason else ""}'
-    ticks = '' if s is None else f', ticks {s.ticks} ({s.late_ticks} late)'
+    ticks = '' if k is None else f", ticks {k['ticks']:.0f} ({k['late_ticks']:.0f} late)"
     return (f'[soak] t={t:6.0f} s  {"VIEW HELD" if held else "no view"}  {level}{ticks}  '
             f'syringe cycles {cycle.cycles:g}')
 
@@ -326,6 +388,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--plateau-s', type=float, default=10.0)
     ap.add_argument('--max-growth', type=float, default=0.05,
                     help='largest memory growth per node after the warm-up (fraction)')
+    ap.add_argument('--load', type=int, default=0, metavar='N',
+                    help='run N busy processes beside the stack (overload: two saturate 2 cores)')
     ap.add_argument('--out', default='soak', help='summary.json, memory.csv and the logs')
     args = ap.parse_args(argv)
     if not (args.duration_s > args.warmup_s > 0 and args.sample_s > 0 and args.fill_s > 0):

@@ -40,8 +40,7 @@ def test_a_summary_fails_on_growth_a_dead_node_missed_ticks_or_a_peak() -> None:
     cycle = soak.SyringeCycle(lambda v, d: None, 80.0, 20.0, 10.0)
 
     def report(memory=ok_memory, died=None, ticks=1000, nominal=1000.0, peak=4.0):
-        from rus_interfaces.msg import SafetyState
-        state = SafetyState(ticks=ticks, late_ticks=3, max_tick_gap_s=0.03)
+        state = {'ticks': ticks, 'late_ticks': 3, 'max_tick_gap_s': 0.03, 'retreat_count': 0}
         return soak.summarize(args, 60.0, memory, died or {}, state, nominal,
                               {'force_peak_n': peak}, 600, cycle)
     assert report()['passed'] and report()['supervisor']['late_ticks'] == 3

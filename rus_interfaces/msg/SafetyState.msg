@@ -21,7 +21,3 @@ bool dimc_fresh
 bool admittance_fresh
 uint32 retreat_count         # number of entries into RETREAT since start-up
 uint32 dropped_messages      # input messages dropped (wrong frame, malformed)
-uint32 ticks                 # fixed-rate evaluations since start-up
-uint32 late_ticks            # ticks more than two tick periods after the one before (a period
-                             # went unevaluated: the process was not scheduled in time)
-float64 max_tick_gap_s       # the longest gap between two ticks [s], supervisor clock

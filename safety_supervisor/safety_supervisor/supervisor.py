@@ -148,6 +148,11 @@ class SafetySupervisor:
         stream.value = None if stream.invalid else value
 
     # ----------------------------------------------------------------------------- output
+    def output(self, t_ns: int) -> Output:
+        """The output at ``t_ns`` without a tick (nothing advances, nothing is counted): the
+        node's state before its first tick."""
+        return self._evaluate(t_ns, advance=False)
+
     def step(self, t_ns: int) -> Output:
         """The output for the fixed-rate tick at ``t_ns``."""
         if self._last_tick_ns is not None:

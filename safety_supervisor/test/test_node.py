@@ -147,3 +147,27 @@ def test_an_overdue_tick_judges_the_inputs_that_arrived_while_the_process_was_no
     # A stream that stops is still stale at its timeout.
     assert spin(ex, lambda: any(s.reason == 'wrench_stale' for s in states),
                 5 * timeout_s + 1.0)
+
+
+def test_ticks_on_the_steady_clock_and_reports_them_on_safety_status(graph, spin) -> None:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.clock import ClockType
+    node, probe, ex = graph
+    # The tick and the freshness clock: steady (a step of the wall clock moves neither).
+    assert node.tick_timer.clock.clock_type == ClockType.STEADY_TIME
+    status = []
+    probe.create_subscription(DiagnosticArray, 'safety/status', status.append,
+                              qos.state_stream())
+    assert spin(ex, lambda: len(status) >= 2, 5.0)
+    values = {kv.key: kv.value for kv in status[-1].status[0].values}
+    ticks = int(values['ticks'])
+    assert ticks >= 100 and int(values['late_ticks']) <= ticks      # 125 Hz for >= 1 s
+    assert float(values['late_bound_s']) == pytest.approx(2.0 / node.params.rate_hz)
+    assert ticks <= node.core.ticks
+
+
+def test_on_sim_time_the_tick_follows_the_ros_clock(in_process) -> None:
+    from rclpy.clock import ClockType
+    node, _probe, _ex = in_process(lambda: SafetySupervisorNode(
+        parameter_overrides=[Parameter('use_sim_time', value=True)]))
+    assert node.tick_timer.clock.clock_type == ClockType.ROS_TIME

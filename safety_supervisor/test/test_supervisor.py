@@ -319,3 +319,5 @@ def test_ticks_more_than_two_periods_apart_are_counted_late() -> None:
         sup.step(t)
     assert sup.ticks == 7 and sup.late_ticks == 2
     assert sup.max_tick_gap_ns == 40_000_000
+    out = sup.output(t + 10**9)                # a look without a tick counts nothing
+    assert sup.ticks == 7 and out.level is sup.step(t + 10**9).level
