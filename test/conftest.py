@@ -139,3 +139,9 @@ def console_episode(tmp_path_factory) -> dict:
                 truth['modes'].append(CONSOLE_MODE_NAMES[msg.mode])
     assert truth['images'] > 100 and 'HOLD' in truth['modes'], truth['modes']
     return truth
+
+
+@pytest.fixture(scope='session')
+def stack_type() -> type[Stack]:
+    """:class:`Stack` itself, for a fixture that starts runners of its own (test_faults)."""
+    return Stack

@@ -8,6 +8,12 @@ the probe's −x side) and simulator ground truth on ``sim/truth`` and ``sim/us_
 lumen mask of each frame, same stamp, 0/255). Ground truth is for scoring and consoles only: no
 controller subscribes to ``sim/``.
 The robot is reached only through the emulator's TCP protocol, as on the real arm.
+
+Fault injection (``std_srvs/SetBool``, the simulated hardware's faults, for the fault tests and
+a user's own): ``sim/fault/estop`` presses (true) or releases (false) the controller's
+emergency stop; ``sim/fault/state_push`` false stalls the 20004 state push (sockets open), true
+resumes it; ``sim/fault/rpc_link`` false cuts the XML-RPC link (connections reset), true
+restores it.
 """
 
 from __future__ import annotations
@@ -89,6 +95,17 @@ class PhantomSimNode(Node):
             self._ft_every = round(1000.0 / p.ft_sensor_rate_hz)
             self._ft_steps = 0
             self.create_service(SetBool, 'sim/ft_sensor_plug', self._on_plug)
+        inject = self.emulator.inject
+        self._faults = {
+            'sim/fault/estop': (self.controller.set_estop, 'e-stop pressed', 'e-stop released'),
+            'sim/fault/state_push': (
+                lambda up: inject.resume_state() if up else inject.stall_state(None),
+                'state push resumed', 'state push stalled'),
+            'sim/fault/rpc_link': (inject.set_rpc_link, 'XML-RPC link restored',
+                                   'XML-RPC link cut')}
+        for name in self._faults:
+            self.create_service(SetBool, name, lambda req, resp, name=name:
+                                self._on_fault(name, req, resp))
         self.emulator.start()
         self.runner.start()
         self.create_timer(1.0 / p.truth_rate_hz, self._publish_truth)
@@ -117,6 +134,14 @@ class PhantomSimNode(Node):
             self.ft_sensor.unplug()
         response.success, response.message = True, 'plugged' if request.data else 'unplugged'
         self.get_logger().warn(f'F/T sensor {response.message}')
+        return response
+
+    def _on_fault(self, name: str, request: SetBool.Request,
+                  response: SetBool.Response) -> SetBool.Response:
+        apply, on_true, on_false = self._faults[name]
+        apply(bool(request.data))
+        response.success, response.message = True, on_true if request.data else on_false
+        self.get_logger().warn(f'{name}: {response.message}')
         return response
 
     def _on_syringe(self, msg: SyringeCommand) -> None:
