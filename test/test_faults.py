@@ -347,7 +347,13 @@ def test_killed_perception_holds_dimc_still_and_its_restart_moves_it_again(graph
     def clear():
         graph.down.discard('us_perception')
         graph.start('us_perception')
-    run_fault(graph, 'SIGKILL us_perception', inject, stale, clear, react_s=2.0)
+
+    def moving_again():                    # features again: DIMC no longer held on them
+        t = time.monotonic()
+        graph.wait(lambda: any(t_ > t and r != 'features_stale' for t_, _, r in graph.w.dimc),
+                   60.0, 'DIMC on fresh features after the restart')
+    run_fault(graph, 'SIGKILL us_perception', inject, stale, clear, react_s=2.0,
+              after_clear=moving_again)
     assert not any(r == 'dimc_stale' for _, _, r in graph.safety_since(0.0)[-50:])
 
 
