@@ -10,14 +10,13 @@ memory: the two sides share /dev/shm and would otherwise bypass the link):
   cart);
 - **gpu**: us_perception and dimc_controller.
 
-An episode runs as the monitoring test's (pose2, Find, Hold through a short fill and
-withdrawal, 20 s after it: the retreat lifts the probe off the gel, and the view comes back a
-few seconds after the link). Once the view is held the link is taken down for 2 s: the supervisor, on the cart,
-must retreat on the lost DIMC stream within 100 ms of its deadline (``dimc_timeout_s``, from the
-last command received, which is at most one DIMC period before the cut); with the link back the
-graph recovers by itself and the episode passes (the view held 80 % of the time after it was
-first found).
-"""
+An episode runs as the monitoring test's (pose2, Find, Hold through a short fill and withdrawal, 20
+s after it: the retreat lifts the probe off the gel, and the view comes back a few seconds after
+the link). Once the view is held the link is taken down for 2 s: the supervisor, on the cart, must
+retreat on the lost DIMC stream within 100 ms of its deadline (``dimc_timeout_s``, from the last
+command received, which is at most one DIMC period before the cut); with the link back the graph
+recovers by itself and the episode passes (the view held 80 % of the time after it was first
+found). """
 
 from __future__ import annotations
 
