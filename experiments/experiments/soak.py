@@ -271,6 +271,7 @@ def run(args: argparse.Namespace) -> int:
                 proc.kill()
                 proc.wait()
         executor.shutdown(timeout_sec=1.0)
+        spin.join(timeout=5.0)       # (a spin thread alive at exit aborts the process: rc -6)
         watcher.destroy_node()
         rclpy.try_shutdown(context=context)
 

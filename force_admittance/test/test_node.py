@@ -73,8 +73,11 @@ def test_one_command_per_servo_period_whatever_the_wrench_rate(graph, spin, peri
     7 ms of wrench stamps (cmd_min_period_s), each stamped with its wrench."""
     node, probe, ex = graph
     cmds = []
-    probe.create_subscription(TwistStamped, 'force/cmd_vz', cmds.append,
-                              qos.command(qos.FORCE_CMD_PERIOD_S))
+    # Depth 100: with the command QoS's keep-last-1 a slow spin overwrites one command with the
+    # next (seen once on a loaded host), which this test would read as a command not sent.
+    keep = qos.command(qos.FORCE_CMD_PERIOD_S)
+    keep.depth = 100
+    probe.create_subscription(TwistStamped, 'force/cmd_vz', cmds.append, keep)
     pub = probe.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
     assert spin(ex, lambda: pub.get_subscription_count() > 0 and
                 probe.count_publishers('force/cmd_vz') > 0, 5.0)
