@@ -203,7 +203,14 @@ class SessionRunner:
         try:
             got = self._run(activation_calls(s.cfg, tare))
         except ControllerRpcError as exc:
-            return False, self._session_failed(s.activation_failed, exc, '')
+            self.rpc_errors += 1
+            with self.lock:
+                text, new, alarm = s.activation_failed(self.clock_ns(), exc)
+            self._alarm(alarm)
+            if new:
+                self.log.error(text)
+            self.on_change()
+            return False, text
         version = got.get('GetSoftwareVersion')
         if version is not None and version != self.software_version:
             ip = got.get('GetControllerIP') or ['?']
@@ -223,24 +230,18 @@ class SessionRunner:
         try:
             self._run(tare_calls(s.cfg))
         except ControllerRpcError as exc:
-            self._session_failed(s.startup_tare_failed, exc, 'start-up tare: ')
+            self.rpc_errors += 1
+            with self.lock:
+                text, new, alarm = s.startup_tare_failed(self.clock_ns(), exc)
+            self._alarm(alarm)
+            if new:
+                self.log.error(f'start-up tare: {text}')
+            self.on_change()
             return
         with self.lock:
             s.startup_tare_done(self.clock_ns())
         self.log.info('F/T tared in the working pose (tare_at_start)')
         self.on_change()
-
-    def _session_failed(self, report: Callable, exc: ControllerRpcError, prefix: str) -> str:
-        """An activation or start-up tare failed: tell the session (``report``), raise its
-        alarm, log the error once; returns its text."""
-        self.rpc_errors += 1
-        with self.lock:
-            text, new, alarm = report(self.clock_ns(), exc)
-        self._alarm(alarm)
-        if new:
-            self.log.error(prefix + text)
-        self.on_change()
-        return text
 
     def _run(self, calls: Sequence[Call]) -> dict:
         return run_calls(calls, self.rpc, sleep=self.sleep, note=self.log.warn)
