@@ -499,8 +499,10 @@ def test_the_recording_went_through_every_fault_and_survives_its_own_sigkill(gra
     # lacks, as spans of world time; their arrival at the recorder may lag on a busy machine
     # (normal priority beside the SCHED_FIFO hardware nodes), and a span the world itself did
     # not publish is no loss of the recording's.
+    lo, hi = min(recorded), max(recorded)
     with g.w.lock:
-        received = [t for t in g.w.world_ns if min(recorded) <= t <= max(recorded)]
+        world_ns = list(g.w.world_ns)
+    received = [t for t in world_ns if lo <= t <= hi]
     runs, start, last = [], None, None
     for t in received:
         if t not in recorded:

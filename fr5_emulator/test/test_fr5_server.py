@@ -243,11 +243,13 @@ def test_stop_motion_stops_a_servo_stream(emu, rpc, reader):
     assert wait_for(lambda: rpc.GetActualTCPPose(0)[1] > HOME_TCP[0] + 0.1)
     assert rpc.StopMotion() == 0
     assert wait_for(lambda: rpc.GetRobotMotionDone() == [0, 1])
-    reader.drain()
-    a = reader.frame()['tcp']
+    # The pose at the stop from the controller itself: the first pushed frame after a drain may
+    # have been sampled before the stop and sent after it (a CI failure, 0.02 mm off).
+    a = rpc.GetActualTCPPose(0)[1:]
     time.sleep(0.1)
     reader.drain()
     np.testing.assert_allclose(reader.frame()['tcp'], a, atol=1e-6)
+    np.testing.assert_allclose(rpc.GetActualTCPPose(0)[1:], a, atol=1e-6)
     assert a[0] > HOME_TCP[0]  # it had moved some way before the stop
     assert servo_cart(rpc, 1, [0.5, 0.0, 0.0, 0.0, 0.0, 0.0]) == 14
 
