@@ -9,8 +9,13 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-# Before anything imports rclpy: the domain is read at context initialisation.
+# Before anything imports rclpy: the domain is read at context initialisation. Under
+# pytest-xdist (scripts/test runs the core and node tests in two worker processes) each worker
+# inherits the controller's domain and moves to one of its own, the next ones along.
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+if os.environ.get('PYTEST_XDIST_WORKER', '').startswith('gw'):
+    _worker = int(os.environ['PYTEST_XDIST_WORKER'][2:])
+    os.environ['ROS_DOMAIN_ID'] = str(1 + (int(os.environ['ROS_DOMAIN_ID']) + _worker) % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
 
