@@ -5,7 +5,9 @@
    gets a us/features message with the frame's own stamp, and once in contact the features agree
    with the simulator's exact mask (sim/us_mask, same stamp; read here by the test only).
 2. The F* search (sim_fstar stack, three levels) steps the admittance set point, writes its
-   curve and exits 0 with an F*.
+   curve and exits 0 with an F*. The admittance runs at a third of its damping (B_z 1496 N s/m,
+   a 4 s time constant on the 0.374 N/mm phantom instead of 12 s), so each level settles in a
+   third of the time: the search waits for the settle band whatever the loop's speed.
 """
 
 from __future__ import annotations
@@ -125,6 +127,7 @@ def test_fstar_search_in_simulation_reports_a_curve_and_an_fstar(start_stack, tm
                  'settle_band_n:=0.08', f'output_dir:={out}']
     stack = start_stack('--stack', 'sim_fstar', '--until', 'fstar_search',
                         *[a for o in overrides for a in ('-p', f'fstar_search:{o}')],
+                        '-p', 'force_admittance:damping_n_s_per_m:=1496.0',
                         *free_port_overrides('phantom_sim_bladder'))
     try:
         code = stack.proc.wait(timeout=380)

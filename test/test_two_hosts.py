@@ -10,7 +10,7 @@ memory: the two sides share /dev/shm and would otherwise bypass the link):
   cart);
 - **gpu**: us_perception and dimc_controller.
 
-An episode runs as the monitoring test's (pose2, Find, Hold through a short fill and withdrawal, 20
+An episode runs as the monitoring test's (pose2, Find, Hold through a short fill and withdrawal, 5
 s after it). Once DIMC on the gpu side sweeps (Find) the link is taken down for 2 s: the
 supervisor, on the cart, must retreat on the lost DIMC stream within 100 ms of its deadline
 (``dimc_timeout_s``, from the last command received, which is at most one DIMC period before the
@@ -47,7 +47,7 @@ ON_CART = [SIM, 'fr5_bridge', 'safety_supervisor', 'force_admittance', 'monitor_
 ON_GPU = ['us_perception', 'dimc_controller']
 DOWN_S = 2.0
 CONSOLE = ['-p', 'monitor_console:settle_s:=3.0', '-p', 'monitor_console:fill_s:=10.0',
-           '-p', 'monitor_console:plateau_s:=3.0', '-p', 'monitor_console:after_s:=20.0',
+           '-p', 'monitor_console:plateau_s:=3.0', '-p', 'monitor_console:after_s:=5.0',
            '-p', 'monitor_console:find_timeout_s:=90.0']
 DIMC_TIMEOUT_S = yaml.safe_load((ROOT / 'config' / 'safety_supervisor.yaml').read_text())[
     'safety_supervisor']['ros__parameters']['dimc_timeout_s']
