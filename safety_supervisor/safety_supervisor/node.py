@@ -35,7 +35,7 @@ class SafetySupervisorNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('safety_supervisor', **kwargs)
         self.params = p = declare(self, SupervisorParams)
-        self._clock = judging_clock(self)
+        self._judging = judging_clock(self)
         self.core = SafetySupervisor(p)
         self.dropped = 0
         self._last_state: tuple[int, str] | None = None
@@ -68,19 +68,19 @@ class SafetySupervisorNode(Node):
         self._wrench_sub = self.create_subscription(
             WrenchStamped, 'ft/wrench', self._on_wrench, qos.sensor(),
             event_callbacks=events('ft/wrench', deadline=False))
-        self.tick_timer = self.create_timer(1.0 / p.rate_hz, self._tick, clock=self._clock)
-        self.create_timer(1.0 / p.state_rate_hz, self._heartbeat, clock=self._clock)
+        self.tick_timer = self.create_timer(1.0 / p.rate_hz, self._tick, clock=self._judging)
+        self.create_timer(1.0 / p.state_rate_hz, self._heartbeat, clock=self._judging)
         self._status_pub = self.create_publisher(DiagnosticArray, 'safety/status',
                                                  qos.state_stream())
         self._late_reported = 0
-        self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=self._clock)
+        self.create_timer(STATUS_PERIOD_S, self._publish_status, clock=self._judging)
         self._publish_state(self._out, force=True)
         self.get_logger().info(
             f'supervising at {p.rate_hz:g} Hz: warn {p.warn_force_n:g} N, retreat '
             f'{p.retreat_force_n:g} N at {p.retreat_speed_m_s * 1e3:g} mm/s')
 
     def _now(self) -> int:
-        return self._clock.now().nanoseconds
+        return self._judging.now().nanoseconds
 
     def _frame_ok(self, frame_id: str, topic: str) -> bool:
         if frame_id == self.params.probe_frame:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pytest
@@ -164,6 +165,10 @@ def test_ticks_on_the_steady_clock_and_reports_them_on_safety_status(graph, spin
     assert ticks >= 100 and int(values['late_ticks']) <= ticks      # 125 Hz for >= 1 s
     assert float(values['late_bound_s']) == pytest.approx(2.0 / node.params.rate_hz)
     assert ticks <= node.core.ticks
+    # The stamps stay on the ROS clock (the node's own clock is untouched by the judging one).
+    assert node.get_clock().clock_type == ClockType.ROS_TIME
+    stamp = status[-1].header.stamp.sec + 1e-9 * status[-1].header.stamp.nanosec
+    assert abs(stamp - time.time()) < 5.0, (stamp, time.time())
 
 
 def test_on_sim_time_the_tick_follows_the_ros_clock(in_process) -> None:
