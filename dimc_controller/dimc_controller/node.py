@@ -7,7 +7,11 @@ whatever the image rate, as the supervisor's deadline contract expects (``qos.co
 a tick follows a new frame at once unless the last one was less than 0.8 periods ago, and while
 frames are late or absent a timer ticks every 1.1 periods.
 Poses and frames are matched by their header stamps, so their hosts' clocks must agree (one
-host clock, as in the simulator and on a single-PC rig).
+host clock, as in the simulator and on a single-PC rig). The node ticks and judges its inputs'
+ages on the steady clock (``rus_common.clock.InputClock``: ROS time under ``use_sim_time``),
+each stamp put on it as the input arrives: a step of this process's wall clock neither stops
+the ticks nor makes an old input look fresh (a step forward makes inputs look old: DIMC holds
+still until the clocks agree again).
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from dimc_controller.axes import Pose, matrix_to_quaternion, quaternion_to_matri
 from dimc_controller.controller import Dimc, Frame, Output
 from dimc_controller.params import DimcParams
 from rus_common import qos
+from rus_common.clock import InputClock
 from rus_common.messages import twist_stamped
 from rus_common.node_main import main_for
 from rus_common.params import declare
@@ -55,15 +60,14 @@ class DimcNode(Node):
         # 110 ms stay inside the 0.2 s deadline the publisher offers) and never takes the tick
         # of a frame that arrives a little late.
         self._period_ns = int(1e9 / p.rate_hz)
+        self._input_clock = InputClock.of(self)
         self._last_tick_ns = 0
-        self._timer = self.create_timer(FALLBACK_PERIODS / p.rate_hz, self._tick)
+        self._timer = self.create_timer(FALLBACK_PERIODS / p.rate_hz, self._tick,
+                                        clock=self._input_clock.judging)
         self.get_logger().info(
             f'DIMC: centring {p.centring_axis} (dx gain {p.dx_gain:+.5g}, dead band '
             f'{p.dead_band:g}), Find sweeps {p.search_axes}; {p.rate_hz:g} Hz. Sources: '
             f'{p.demonstration_source or "defaults"}; {p.self_probe_source or "defaults"}')
-
-    def _now(self) -> int:
-        return self.get_clock().now().nanoseconds
 
     def _drop(self, what: str) -> None:
         self.dropped += 1
@@ -75,9 +79,10 @@ class DimcNode(Node):
         if msg.valid and not all(math.isfinite(v) for v in vals):
             self._drop('us/features: valid but non-finite')
             return
-        self.core.on_frame(Frame(_ns(msg.header.stamp), msg.area, msg.dx,
-                                 msg.largest_component_fraction, msg.valid, msg.gate_reason))
-        if self._now() - self._last_tick_ns >= 0.8 * self._period_ns:
+        t_ns = self._input_clock.arrived_ns(_ns(msg.header.stamp))
+        self.core.on_frame(Frame(t_ns, msg.area, msg.dx, msg.largest_component_fraction,
+                                 msg.valid, msg.gate_reason))
+        if self._input_clock.now_ns() - self._last_tick_ns >= 0.8 * self._period_ns:
             self._tick()
 
     def _on_pose(self, msg: PoseStamped) -> None:
@@ -86,17 +91,16 @@ class DimcNode(Node):
         except ValueError as exc:
             self._drop(f'fr5/tcp_pose: {exc}')
             return
-        self.core.on_pose(pose, _ns(msg.header.stamp))
+        self.core.on_pose(pose, self._input_clock.arrived_ns(_ns(msg.header.stamp)))
 
     def _on_force(self, msg: ForceState) -> None:
-        self.core.on_force(msg.force_norm_n, _ns(msg.header.stamp))
+        self.core.on_force(msg.force_norm_n, self._input_clock.arrived_ns(_ns(msg.header.stamp)))
 
     def _tick(self) -> None:
-        now = self.get_clock().now()
-        self._last_tick_ns = now.nanoseconds
+        self._last_tick_ns = now_ns = self._input_clock.now_ns()
         self._timer.reset()
-        out = self.core.step(now.nanoseconds)
-        stamp = now.to_msg()
+        out = self.core.step(now_ns)
+        stamp = self.get_clock().now().to_msg()
         self._cmd_pub.publish(cmd_message(out, stamp, self.params.probe_frame))
         self._state_pub.publish(state_message(out, stamp, self.params.probe_frame))
         s = out.status
