@@ -32,13 +32,14 @@ def _alive(pid: int) -> bool:
 class Stack:
     """``scripts/run_nodes`` started with some arguments; ``pids`` maps node name -> pid."""
 
-    def __init__(self, args: list[str], log_dir: Path) -> None:
+    def __init__(self, args: list[str], log_dir: Path, env: dict[str, str] | None = None) -> None:
         self.log_dir = log_dir
         self.pids: dict[str, int] = {}
         self.stderr: list[str] = []
         self.proc = subprocess.Popen([sys.executable, str(RUNNER), *args, '--log-dir',
                                       str(log_dir)], stderr=subprocess.PIPE, text=True,
-                                     stdin=subprocess.DEVNULL)
+                                     stdin=subprocess.DEVNULL,
+                                     env=None if env is None else {**os.environ, **env})
         threading.Thread(target=self._read, daemon=True).start()
 
     def _read(self) -> None:

@@ -18,16 +18,22 @@ the state push stalls              bridge stops, RETREAT wrench_stale  resumes: 
 the XML-RPC link is cut            the bridge stops the servo       restored: by itself
 the e-stop pressed, released       the arm stops, bridge held       only on fr5/enable (consent)
 perception publishes NaN features  DIMC drops them: motion finite   nothing to recover
+DIMC's wall clock steps back 5 s   none: it ticks and judges ages   nothing to recover
+                                   on the steady clock
+DIMC's wall clock steps forward    DIMC holds still: its inputs     the clock back: DIMC moves
+                                   look 5 s old                     again by itself
 SIGKILL fr5_bridge                 RETREAT wrench_stale; restarted, only after the operator
                                    it holds on the zero it did not  jogs the probe free, tares
                                    take (the probe is pressed)      and consents
 SIGKILL phantom_sim (hardware)     link lost, RETREAT wrench_stale  none
 =================================  ===============================  ===========================
 
-Not injected: a clock step of one process. A preloaded clock shim (tried) shifts what the
-process reads but not the kernel's absolute timed waits inside DDS, so it tests the shim; a
-step of the machine's clock would jump every process on a shared machine. The supervisor's
-ticks and timeouts are on the steady clock (``rus_common.clock``), which a step does not move.
+The clock step is one process's: DIMC runs with ``test_tools/clock_shift`` preloaded, which
+shifts every wall-clock reading the process takes (ROS time, Python's, Fast DDS's) by what the
+test writes to a file, and leaves the steady clocks alone, as a step of the system clock does
+(a step of the machine's own clock would move every process on a shared machine). The kernel's
+absolute wall-clock waits are not shifted; rclpy's and Fast DDS's timers wait on the steady
+clock.
 
 For every case: the true contact force (``sim/truth`` at 100 Hz, which no controller reads)
 stays below 5.5 N, the reaction time is measured from the injection (printed), and the graph
@@ -41,6 +47,7 @@ from __future__ import annotations
 import math
 import os
 import signal
+import struct
 import subprocess
 import threading
 import time
@@ -67,6 +74,8 @@ SIM = 'phantom_sim_monitoring'
 NODES = [SIM, 'fr5_bridge', 'safety_supervisor', 'force_admittance', 'us_perception',
          'dimc_controller']
 RECORDED = 'sim/truth,safety/state,fr5/status,dimc/state'
+CLOCK_SHIFT_C = Path(__file__).resolve().parents[1] / 'test_tools' / 'clock_shift' / 'clock_shift.c'
+STALE = ('pose_stale', 'features_stale')
 PEAK_LIMIT_N = 5.5
 RESULTS: list[str] = []
 
@@ -84,6 +93,7 @@ class Watcher(Node):
         self.dimc: list[tuple[float, int, str]] = []
         self.cmd_nonfinite = 0
         self.cmds = 0
+        self.moving: list[float] = []          # when a non-zero DIMC command arrived
         self.create_subscription(SafetyState, 'safety/state', self._on_safety,
                                  qos.latched_state())
         self.create_subscription(RobotStatus, 'fr5/status', self._on_status, qos.state_stream())
@@ -118,6 +128,8 @@ class Watcher(Node):
             self.cmds += 1
             if not all(math.isfinite(x) for x in (v.x, v.y, v.z, w.x, w.y, w.z)):
                 self.cmd_nonfinite += 1
+            if any(x != 0.0 for x in (v.x, v.y, v.z, w.x, w.y, w.z)):
+                self.moving.append(time.monotonic())
 
 
 class Graph:
@@ -141,6 +153,14 @@ class Graph:
         self.overrides['bag_recorder'] += ['-p', f'bag_recorder:output:={self.bag}',
                                            '-p', f'bag_recorder:topics:={RECORDED}',
                                            '-p', 'bag_recorder:queue_depth:=1000']
+        # DIMC's wall clock, shifted by what shift_clock writes (test_tools/clock_shift).
+        shim = root / 'libclock_shift.so'
+        subprocess.run(['cc', '-shared', '-fPIC', '-O2', '-o', str(shim), str(CLOCK_SHIFT_C),
+                        '-ldl'], check=True, capture_output=True, text=True)
+        self.clock_shift_file = root / 'dimc_clock_shift'
+        self.clock_shift_file.write_bytes(struct.pack('<q', 0))
+        self.env = {'dimc_controller': {'LD_PRELOAD': str(shim),
+                                        'RUS_CLOCK_SHIFT_FILE': str(self.clock_shift_file)}}
         self.stacks: dict = {}
         self.down: set[str] = set()          # nodes a test has stopped on purpose
         self.starts: dict[str, int] = {}
@@ -155,7 +175,7 @@ class Graph:
     def start(self, node: str) -> None:
         n = self.starts[node] = self.starts.get(node, 0) + 1
         self.stacks[node] = self.stack_type([node, *self.overrides[node]],
-                                            self.root / f'{node}_{n}')
+                                            self.root / f'{node}_{n}', self.env.get(node))
 
     def pid(self, node: str, timeout_s: float = 20.0) -> int:
         end = time.monotonic() + timeout_s
@@ -186,6 +206,12 @@ class Graph:
         rclpy.try_shutdown(context=self.context)
 
     # --- faults ---------------------------------------------------------------------------------
+    def shift_clock(self, seconds: float) -> float:
+        """DIMC's wall clock ``seconds`` off the machine's from now on; the step's time."""
+        with open(self.clock_shift_file, 'r+b') as f:
+            f.write(struct.pack('<q', round(seconds * 1e9)))
+        return time.monotonic()
+
     def set(self, service: str, value: bool) -> None:
         client = self.w.bools[service]
         assert client.wait_for_service(timeout_sec=10.0), service
@@ -325,6 +351,101 @@ def run_fault(g: Graph, name: str, inject, reacted, clear, *, react_s: float,
 
 
 
+@pytest.mark.timeout(120)
+def test_a_step_back_of_dimcs_wall_clock_changes_nothing(graph):
+    """5 s back: its inputs' stamps now lie ahead of its clock. DIMC ticks on the steady clock
+    and puts each stamp on it as it arrives, so it goes on commanding at its rate on fresh
+    inputs: no silence for the supervisor to retreat on, nothing judged stale."""
+    g = graph
+    g.wait_nominal(60.0, 'nominal before the clock steps back')
+    t0 = g.shift_clock(-5.0)
+    time.sleep(4.0)
+    t_end = time.monotonic()
+    with g.w.lock:
+        states = [(t, r) for t, _, r in g.w.dimc if t >= t0 - 0.5]
+        moving = [t for t in g.w.moving if t >= t0]
+    try:
+        # On the stepped clock (before the fix) DIMC was silent for the step's 5 s and the
+        # supervisor (SCHED_FIFO, on the steady clock) retreated on dimc_stale within 0.35 s.
+        # This process may receive states late on a loaded machine (their largest gap here is
+        # printed, not judged), or a pose may arrive late (a brief pose_stale): most states
+        # judge the inputs fresh.
+        ends = [t for t, _ in states] + [t_end]
+        gap = max(b - a for a, b in zip(ends, ends[1:], strict=False))
+        stale = sum(r in STALE for _, r in states)
+        assert stale < 0.5 * len(states), (stale, len(states))
+        assert g.retreat(t0, 'dimc_stale')() is None, g.timeline(t0)
+        assert g.nominal()
+    finally:
+        g.shift_clock(0.0)
+    peak = g.peak(t0)
+    RESULTS.append(f'{"DIMC wall clock 5 s back":40s} no reaction needed: no dimc_stale, '
+                   f'states received every <= {1e3 * gap:.0f} ms, {stale} of {len(states)} '
+                   f'with a stale input, {len(moving)} moving commands in 4 s, peak '
+                   f'{peak:.2f} N')
+    assert peak < PEAK_LIMIT_N
+
+
+@pytest.mark.timeout(330)
+def test_a_step_forward_of_dimcs_wall_clock_holds_it_still_until_the_clocks_agree(graph):
+    """5 s forward: every input looks 5 s old to DIMC (it cannot tell its clock from the
+    others'), so it holds still; stepped back, it moves again on its own."""
+    g = graph
+
+    def stale(t):
+        return lambda: next((t_ for t_, _, r in g.w.dimc if t_ >= t and r in STALE), None)
+
+    def still():                           # held: its inputs judged old, no moving command
+        t = time.monotonic() + 0.3
+        time.sleep(2.0)
+        with g.w.lock:
+            late = [t_ for t_ in g.w.moving if t_ > t]
+            fresh = [r for t_, _, r in g.w.dimc if t_ > t and r not in STALE]
+        assert not late, f'{len(late)} moving DIMC commands while its inputs looked old'
+        assert not fresh, f'inputs judged fresh on a clock 5 s ahead: {fresh[:3]}'
+
+    def moving_again():
+        t = time.monotonic()
+        g.wait(lambda: any(t_ > t and r not in STALE for t_, _, r in g.w.dimc), 10.0,
+               'DIMC judging its inputs fresh again')
+
+    def inject():
+        t = g.shift_clock(5.0)
+        g.wait(lambda: stale(t)() is not None, 2.0, 'DIMC holding on old-looking inputs')
+        still()
+        return t
+    run_fault(g, 'DIMC wall clock 5 s forward', inject, stale, lambda: g.shift_clock(0.0),
+              react_s=2.0, faulted_s=0.0, after_clear=moving_again)
+
+
+@pytest.mark.timeout(120)
+def test_nan_features_are_dropped_and_never_reach_a_command(graph):
+    g = graph
+    g.wait_nominal(60.0, 'nominal before the NaN features')
+    t0 = time.monotonic()
+    with g.w.lock:
+        cmds0, bad0 = g.w.cmds, g.w.cmd_nonfinite
+    for i in range(60):                    # 3 s at 20 Hz beside perception's own
+        m = ImageFeatures(area=math.nan, dx=math.nan if i % 3 else math.inf,
+                          largest_component_fraction=math.nan, coupling_quality=math.nan,
+                          valid=bool(i % 2), gate_reason='' if i % 2 else 'implausible')
+        m.header.stamp = g.w.get_clock().now().to_msg()
+        g.w.features_pub.publish(m)
+        time.sleep(0.05)
+    time.sleep(1.0)
+    with g.w.lock:
+        cmds, bad = g.w.cmds - cmds0, g.w.cmd_nonfinite - bad0
+    assert cmds > 20 and bad == 0, (cmds, bad)
+    reasons = {r for _, _, r in g.safety_since(t0)}
+    assert not reasons & {'dimc_nonfinite', 'dimc_out_of_range'}, reasons
+    assert 'non-finite' in g.log('dimc_controller')
+    assert g.nominal()
+    peak = g.peak(t0)
+    RESULTS.append(f'{"NaN features (60 over 3 s)":40s} {cmds} DIMC commands, none '
+                   f'non-finite, peak {peak:.2f} N')
+    assert peak < PEAK_LIMIT_N
+
+
 @pytest.mark.timeout(330)
 @pytest.mark.parametrize(('node', 'reason'), [('dimc_controller', 'dimc_stale'),
                                               ('force_admittance', 'force_cmd_stale')])
@@ -406,34 +527,6 @@ def test_the_estop_stops_the_arm_and_only_consent_resumes_it(graph):
     run_fault(graph, 'e-stop pressed and released', lambda: graph.set('sim/fault/estop', True),
               reacted, lambda: graph.set('sim/fault/estop', False), react_s=1.0,
               after_clear=still_held)
-
-
-@pytest.mark.timeout(120)
-def test_nan_features_are_dropped_and_never_reach_a_command(graph):
-    g = graph
-    g.wait_nominal(60.0, 'nominal before the NaN features')
-    t0 = time.monotonic()
-    with g.w.lock:
-        cmds0, bad0 = g.w.cmds, g.w.cmd_nonfinite
-    for i in range(60):                    # 3 s at 20 Hz beside perception's own
-        m = ImageFeatures(area=math.nan, dx=math.nan if i % 3 else math.inf,
-                          largest_component_fraction=math.nan, coupling_quality=math.nan,
-                          valid=bool(i % 2), gate_reason='' if i % 2 else 'implausible')
-        m.header.stamp = g.w.get_clock().now().to_msg()
-        g.w.features_pub.publish(m)
-        time.sleep(0.05)
-    time.sleep(1.0)
-    with g.w.lock:
-        cmds, bad = g.w.cmds - cmds0, g.w.cmd_nonfinite - bad0
-    assert cmds > 20 and bad == 0, (cmds, bad)
-    reasons = {r for _, _, r in g.safety_since(t0)}
-    assert not reasons & {'dimc_nonfinite', 'dimc_out_of_range'}, reasons
-    assert 'non-finite' in g.log('dimc_controller')
-    assert g.nominal()
-    peak = g.peak(t0)
-    RESULTS.append(f'{"NaN features (60 over 3 s)":40s} {cmds} DIMC commands, none '
-                   f'non-finite, peak {peak:.2f} N')
-    assert peak < PEAK_LIMIT_N
 
 
 @pytest.mark.timeout(240)
