@@ -352,37 +352,41 @@ def run_fault(g: Graph, name: str, inject, reacted, clear, *, react_s: float,
 
 
 @pytest.mark.timeout(120)
-def test_a_step_back_of_dimcs_wall_clock_changes_nothing(graph):
+def test_a_step_back_of_dimcs_wall_clock_keeps_it_commanding(graph):
     """5 s back: its inputs' stamps now lie ahead of its clock. DIMC ticks on the steady clock
-    and puts each stamp on it as it arrives, so it goes on commanding at its rate on fresh
-    inputs: no silence for the supervisor to retreat on, nothing judged stale."""
+    and puts each stamp on it as it arrives, so it goes on commanding at its rate on inputs it
+    judges fresh. On its wall clock (before the fix) it fell silent for the step's 5 s (its
+    timer and its tick gate waited for the clock to catch up) and the supervisor retreated on
+    dimc_stale within 0.35 s. A short dimc_stale may still come (once in CI, 0.3 s long, 1.2 s
+    after the step): the shim shifts what the process reads, not the kernel's absolute
+    wall-clock waits, so a wait on a deadline computed from the shifted clock ends at once (a
+    real step moves both); it is counted and reported, and the graph must be OK at the end."""
     g = graph
     g.wait_nominal(60.0, 'nominal before the clock steps back')
     t0 = g.shift_clock(-5.0)
     time.sleep(4.0)
     t_end = time.monotonic()
     with g.w.lock:
-        states = [(t, r) for t, _, r in g.w.dimc if t >= t0 - 0.5]
+        states = [(t, r) for t, _, r in g.w.dimc if t >= t0]
         moving = [t for t in g.w.moving if t >= t0]
     try:
-        # On the stepped clock (before the fix) DIMC was silent for the step's 5 s and the
-        # supervisor (SCHED_FIFO, on the steady clock) retreated on dimc_stale within 0.35 s.
-        # This process may receive states late on a loaded machine (their largest gap here is
-        # printed, not judged), or a pose may arrive late (a brief pose_stale): most states
-        # judge the inputs fresh.
-        ends = [t for t, _ in states] + [t_end]
+        # 10 Hz for 4 s: 40 states. Silent for the step (before the fix): none after 0.1 s.
+        assert len(states) >= 25, (len(states), g.timeline(t0))
+        ends = [t0] + [t for t, _ in states] + [t_end]
         gap = max(b - a for a, b in zip(ends, ends[1:], strict=False))
+        # A loaded machine may let a pose arrive late (a brief pose_stale): most states judge
+        # the inputs fresh.
         stale = sum(r in STALE for _, r in states)
         assert stale < 0.5 * len(states), (stale, len(states))
-        assert g.retreat(t0, 'dimc_stale')() is None, g.timeline(t0)
-        assert g.nominal()
+        retreats = [e for e in g.safety_since(t0) if e[1] == SafetyState.RETREAT
+                    and e[2] == 'dimc_stale']
+        g.wait_nominal(10.0, 'nominal after the step back')
     finally:
         g.shift_clock(0.0)
     peak = g.peak(t0)
-    RESULTS.append(f'{"DIMC wall clock 5 s back":40s} no reaction needed: no dimc_stale, '
-                   f'states received every <= {1e3 * gap:.0f} ms, {stale} of {len(states)} '
-                   f'with a stale input, {len(moving)} moving commands in 4 s, peak '
-                   f'{peak:.2f} N')
+    RESULTS.append(f'{"DIMC wall clock 5 s back":40s} {len(states)} states in 4 s (longest gap '
+                   f'{1e3 * gap:.0f} ms), {stale} with a stale input, {len(moving)} moving '
+                   f'commands, {len(retreats)} dimc_stale retreats, peak {peak:.2f} N')
     assert peak < PEAK_LIMIT_N
 
 
