@@ -36,9 +36,13 @@ def test_world_runs_serves_the_protocol_and_takes_syringe_commands(in_process, s
     assert err == 0 and tcp[2] == pytest.approx(477.0, abs=0.5)     # tool 0 = flange at home
     assert spin(ex, lambda: pub.get_subscription_count() > 0, 5.0)
     pub.publish(SyringeCommand(volume_ml=20.0, duration_s=0.2))
-    assert spin(ex, lambda: truths[-1].syringe_volume_ml == pytest.approx(20.0), 5.0)
+    # The truth's volume is the syringe's at the world's time; the lift is the one the last
+    # physics step set, from the volume at its start (one 1 ms step behind: 19.9 mL of a
+    # 100 mL/s ramp, a CI failure): both at 20 mL from the step after the ramp's end.
+    assert spin(ex, lambda: truths[-1].syringe_volume_ml == pytest.approx(20.0)
+                and truths[-1].surface_lift_m == pytest.approx(20.0 * 4.0e-5), 5.0), \
+        (truths[-1].syringe_volume_ml, truths[-1].surface_lift_m)
     lift = truths[-1].surface_lift_m
-    assert lift == pytest.approx(20.0 * 4.0e-5)
     assert spin(ex, lambda: truths[-1].surface_z_m - first.surface_z_m > 0.9 * lift, 5.0)
     rtf = [t.real_time_factor for t in truths[-20:]]
     assert all(0.5 < r < 1.5 for r in rtf), rtf        # real time, not a burst
