@@ -260,6 +260,18 @@ class Graph:
         return lambda: next((t for t, lv, r in self.safety_since(since)
                              if lv == SafetyState.RETREAT and r == reason), None)
 
+    def dimc_since(self, t: float) -> list[tuple[float, int, str]]:
+        with self.w.lock:
+            return [e for e in self.w.dimc if e[0] >= t]
+
+    def dimc_held(self, since: float, reasons: tuple[str, ...]):
+        """When DIMC first reported a hold reason in ``reasons`` after ``since`` (or None)."""
+        return lambda: next((t for t, _, r in self.dimc_since(since) if r in reasons), None)
+
+    def dimc_unheld(self, since: float, reasons: tuple[str, ...]):
+        """When DIMC first reported a hold reason not in ``reasons`` after ``since``."""
+        return lambda: next((t for t, _, r in self.dimc_since(since) if r not in reasons), None)
+
     def servo_stopped(self, since: float):
         """When the bridge first reported no servo after ``since`` (or None)."""
         return lambda: next((t for t, s in self.status_since(since) if not s.servo_active),
@@ -350,7 +362,6 @@ def run_fault(g: Graph, name: str, inject, reacted, clear, *, react_s: float,
     assert peak < PEAK_LIMIT_N, f'{name}: peak {peak:.2f} N\n{g.timeline(t0 - 0.5)}'
 
 
-
 @pytest.mark.timeout(120)
 def test_a_step_back_of_dimcs_wall_clock_keeps_it_commanding(graph):
     """5 s back: its inputs' stamps now lie ahead of its clock. DIMC ticks on the steady clock
@@ -366,8 +377,8 @@ def test_a_step_back_of_dimcs_wall_clock_keeps_it_commanding(graph):
     t0 = g.shift_clock(-5.0)
     time.sleep(4.0)
     t_end = time.monotonic()
+    states = [(t, r) for t, _, r in g.dimc_since(t0)]
     with g.w.lock:
-        states = [(t, r) for t, _, r in g.w.dimc if t >= t0]
         moving = [t for t in g.w.moving if t >= t0]
     try:
         # 10 Hz for 4 s: 40 states. Silent for the step (before the fix): none after 0.1 s.
@@ -397,21 +408,20 @@ def test_a_step_forward_of_dimcs_wall_clock_holds_it_still_until_the_clocks_agre
     g = graph
 
     def stale(t):
-        return lambda: next((t_ for t_, _, r in g.w.dimc if t_ >= t and r in STALE), None)
+        return g.dimc_held(t, STALE)
 
     def still():                           # held: its inputs judged old, no moving command
         t = time.monotonic() + 0.3
         time.sleep(2.0)
         with g.w.lock:
             late = [t_ for t_ in g.w.moving if t_ > t]
-            fresh = [r for t_, _, r in g.w.dimc if t_ > t and r not in STALE]
+        fresh = [r for _, _, r in g.dimc_since(t) if r not in STALE]
         assert not late, f'{len(late)} moving DIMC commands while its inputs looked old'
         assert not fresh, f'inputs judged fresh on a clock 5 s ahead: {fresh[:3]}'
 
     def moving_again():
-        t = time.monotonic()
-        g.wait(lambda: any(t_ > t and r not in STALE for t_, _, r in g.w.dimc), 10.0,
-               'DIMC judging its inputs fresh again')
+        fresh = g.dimc_unheld(time.monotonic(), STALE)
+        g.wait(lambda: fresh() is not None, 10.0, 'DIMC judging its inputs fresh again')
 
     def inject():
         t = g.shift_clock(5.0)
@@ -468,8 +478,7 @@ def test_a_killed_command_source_is_a_retreat_and_its_restart_recovers(graph, no
 @pytest.mark.timeout(330)
 def test_killed_perception_holds_dimc_still_and_its_restart_moves_it_again(graph):
     def stale(t):
-        return lambda: next((t_ for t_, _, r in graph.w.dimc
-                             if t_ >= t and r == 'features_stale'), None)
+        return graph.dimc_held(t, ('features_stale',))
 
     def inject():
         graph.down.add('us_perception')
@@ -480,9 +489,8 @@ def test_killed_perception_holds_dimc_still_and_its_restart_moves_it_again(graph
         graph.start('us_perception')
 
     def moving_again():                    # features again: DIMC no longer held on them
-        t = time.monotonic()
-        graph.wait(lambda: any(t_ > t and r != 'features_stale' for t_, _, r in graph.w.dimc),
-                   60.0, 'DIMC on fresh features after the restart')
+        unheld = graph.dimc_unheld(time.monotonic(), ('features_stale',))
+        graph.wait(lambda: unheld() is not None, 60.0, 'DIMC on fresh features after the restart')
     run_fault(graph, 'SIGKILL us_perception', inject, stale, clear, react_s=2.0,
               after_clear=moving_again)
 
