@@ -3,7 +3,13 @@ driven from this process by a 0 -> 6 N -> 0 wrench ramp and command streams that
 
 Timeline [s]: ramp up 0-2.5 s, 6 N hold to 3.0 s, down to 0 N at 5.5 s, then 1 N. DIMC publishes
 wy = 0.02 rad/s except during 6-7 s. The admittance process is frozen (SIGSTOP) during 8-9 s.
-Assertions leave a margin for cross-process latency and the timeouts in config/.
+Assertions leave a margin for cross-process latency and the timeouts in config/. Two things
+outside the supervisor are timed by what was seen rather than by the clock, because on a loaded
+machine they take as long as the scheduler lets them: the admittance's recovery after SIGCONT
+(judged from its first ``force/cmd_vz`` this process receives after the thaw; 0.34 s once with
+six busy loops on 2 cores) and a lapse of this process's own wrench stream (a gap of more than
+``LAPSE_S`` between two publications: the supervisor's retreat on ``wrench_stale`` is then the
+right answer, and the commands during it are left out of the other checks and counted).
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ import os
 import signal
 import threading
 import time
+from itertools import pairwise
 
 import pytest
 import rclpy
@@ -31,6 +38,7 @@ FREEZE = (8.0, 9.0)
 WY = 0.02
 RETREAT_VZ = -0.005
 MARGIN_S = 0.15
+LAPSE_S = 0.04                   # of the stand-in wrench stream (the supervisor's timeout: 0.05 s)
 
 
 def force_n(t: float) -> float:
@@ -63,6 +71,10 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
                              lambda m: states.append((now(), m.level, m.reason)),
                              qos.latched_state())
     node.create_subscription(ForceState, 'force/state', forces.append, qos.state_stream())
+    cmd_vz: list[float] = []                          # arrival times of the admittance's output
+    node.create_subscription(TwistStamped, 'force/cmd_vz', lambda _m: cmd_vz.append(now()),
+                             qos.command(qos.FORCE_CMD_PERIOD_S))
+    sent: list[float] = []                            # publication times of the wrench
     wrench = node.create_publisher(WrenchStamped, 'ft/wrench', qos.sensor())
     dimc = node.create_publisher(TwistStamped, 'dimc/cmd_twist',
                                  qos.command(qos.DIMC_CMD_PERIOD_S))
@@ -91,6 +103,7 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
                 msg.header.stamp = node.get_clock().now().to_msg()
                 msg.wrench.force.z = force_n(t)
                 wrench.publish(msg)
+                sent.append(t)
                 next_wrench += 0.004                      # 250 Hz
             if t >= next_dimc:
                 if not DIMC_GAP[0] <= t < DIMC_GAP[1]:
@@ -119,31 +132,48 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
 
     assert len(cmds) > 0.8 * 125 * END_S, 'supervisor output rate'
 
+    # Where this process's wrench stream lapsed (its own scheduling), the supervisor's retreat on
+    # wrench_stale is correct: those commands are not judged against the force timeline.
+    gaps = [(a, b) for a, b in pairwise(sent) if b - a > LAPSE_S]
+    lapsed = [(a, b + MARGIN_S) for a, b in gaps]
+    if gaps:
+        print(f'the stand-in wrench stream lapsed {len(gaps)} times, longest '
+              f'{max(b - a for a, b in gaps) * 1e3:.0f} ms')
+
     def cmds_where(pred):
-        return [(t, vz, wy) for t, vz, wy in cmds if pred(t)]
+        return [(t, vz, wy) for t, vz, wy in cmds
+                if pred(t) and not any(a <= t <= b for a, b in lapsed)]
+
+    def judge(what: str, judged: list, ok) -> None:
+        bad = [c for c in judged if not ok(c[1], c[2])]
+        assert judged and not bad, \
+            f'{what}: {len(bad)} of {len(judged)} commands (t, vz, wy) wrong, first {bad[:4]}'
 
     # Never into tissue (+z) once the force has been at or above 4.5 N (4.6 with margin).
-    above_warn = cmds_where(lambda t: min(window(t)) >= 4.6)
-    assert above_warn and all(vz <= 0.0 for _, vz, _ in above_warn)
+    judge('above 4.5 N', cmds_where(lambda t: min(window(t)) >= 4.6), lambda vz, wy: vz <= 0.0)
     # Retreat at >= 5 N, image axes zeroed.
-    above_retreat = cmds_where(lambda t: min(window(t)) >= 5.05)
-    assert above_retreat and all((vz, wy) == (RETREAT_VZ, 0.0) for _, vz, wy in above_retreat)
+    judge('above 5 N', cmds_where(lambda t: min(window(t)) >= 5.05),
+          lambda vz, wy: (vz, wy) == (RETREAT_VZ, 0.0))
     # Hysteresis: still retreating on the way down between 5 N and 4.5 N.
-    descending = cmds_where(lambda t: 3.0 < t < 5.5 and all(4.55 < f < 4.95 for f in window(t)))
-    assert descending and all(vz == RETREAT_VZ for _, vz, _ in descending)
+    judge('descending 5 -> 4.5 N',
+          cmds_where(lambda t: 3.0 < t < 5.5 and all(4.55 < f < 4.95 for f in window(t))),
+          lambda vz, wy: vz == RETREAT_VZ)
     # Below the warning line: DIMC passes through and the admittance presses towards 3 N.
-    recovered = cmds_where(lambda t: 4.0 < t < 5.9 and max(window(t)) < 2.9)
-    assert recovered and all(wy == WY and vz > 0.0 for _, vz, wy in recovered)
+    judge('below 2.9 N', cmds_where(lambda t: 4.0 < t < 5.9 and max(window(t)) < 2.9),
+          lambda vz, wy: wy == WY and vz > 0.0)
     # DIMC command loss: retreat after its 0.35 s timeout, back to normal once it resumes.
-    lost = cmds_where(lambda t: DIMC_GAP[0] + 0.35 + MARGIN_S < t < DIMC_GAP[1])
-    assert lost and all((vz, wy) == (RETREAT_VZ, 0.0) for _, vz, wy in lost)
-    resumed = cmds_where(lambda t: DIMC_GAP[1] + MARGIN_S < t < FREEZE[0])
-    assert resumed and all(wy == WY and vz > 0.0 for _, vz, wy in resumed)
+    judge('DIMC lost', cmds_where(lambda t: DIMC_GAP[0] + 0.35 + MARGIN_S < t < DIMC_GAP[1]),
+          lambda vz, wy: (vz, wy) == (RETREAT_VZ, 0.0))
+    judge('DIMC resumed', cmds_where(lambda t: DIMC_GAP[1] + MARGIN_S < t < FREEZE[0]),
+          lambda vz, wy: wy == WY and vz > 0.0)
     # A frozen admittance process: its stream lapses, the supervisor retreats.
-    frozen_cmds = cmds_where(lambda t: FREEZE[0] + 0.1 + MARGIN_S < t < FREEZE[1])
-    assert frozen_cmds and all(vz == RETREAT_VZ for _, vz, _ in frozen_cmds)
-    thawed_cmds = cmds_where(lambda t: FREEZE[1] + 0.3 < t < END_S)
-    assert thawed_cmds and all(wy == WY and vz > 0.0 for _, vz, wy in thawed_cmds)
+    judge('admittance frozen', cmds_where(lambda t: FREEZE[0] + 0.1 + MARGIN_S < t < FREEZE[1]),
+          lambda vz, wy: vz == RETREAT_VZ)
+    resumed_at = next((t for t in cmd_vz if t > FREEZE[1]), None)
+    assert resumed_at is not None, 'the admittance never published again after SIGCONT'
+    judge(f'admittance resumed ({resumed_at - FREEZE[1]:.2f} s after SIGCONT)',
+          cmds_where(lambda t: resumed_at + MARGIN_S < t < END_S),
+          lambda vz, wy: wy == WY and vz > 0.0)
 
     # The latched state told the same story, in order.
     story = [(level, reason) for _, level, reason in states]
@@ -153,7 +183,10 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
                 (SafetyState.RETREAT, 'force_cmd_stale'), (SafetyState.OK, '')]
     it = iter(story)
     assert all(step in it for step in expected), story
-    assert not any(reason in ('wrench_stale', 'wrench_nonfinite') for _, reason in story[1:])
+    assert not any(reason == 'wrench_nonfinite' for _, reason in story)
+    stale = [t for t, _, reason in states[1:] if reason == 'wrench_stale']
+    assert not stale or gaps, \
+        f'wrench_stale at {stale} s with no lapse of the wrench stream over {LAPSE_S} s'
 
     # The admittance loop reported the error against its 3 N target as the force passed it.
     assert forces and all(f.force_target_n == 3.0 for f in forces)
