@@ -39,10 +39,13 @@ commands motion within 0.2 deg/s and 0.5 mm/s (a proportional approach to a swee
 during the 20 ms between the two ticks; Idle's and Hold's zero ticks are left out, or they would
 carry the fraction); with raw frames, 90 % of the pairs outside Find within the same. Supervisor:
 the same ``safety/state`` (level, reason) sequence from its first OK to the end of the bag, each
-change within 0.1 s; with recorded features, the image-axis twist it forwards for each matched
-command (its last ``safety/cmd_twist`` before the next DIMC tick) within the DIMC tolerance for
-90 % of the moving pairs; in both, the beam-axis speed it forwards (the force loop's, from the
-bag) within ``VZ_TOL`` (0.2 mm/s) of the rig's at the same stamp for 95 % of its outputs.
+change within 0.1 s, after leaving out up to two short stale-input retreats of the live one (a
+RETREAT for a ``*_stale`` reason back to the level before within 0.1 s, reported: the replay's
+transport, see ``stale_blips``); with recorded features, the image-axis twist it forwards for
+each matched command (its last ``safety/cmd_twist`` before the next DIMC tick) within the DIMC
+tolerance for 90 % of the moving pairs; in both, the beam-axis speed it forwards (the force
+loop's, from the bag) within ``VZ_TOL`` (0.2 mm/s) of the rig's at the same stamp for 95 % of
+its outputs.
 
 Measured (2 cores): features identical on 350 of 350 frames; with recorded features 98.4 % of
 the 122 moving commands within tolerance (the two others: the contact tick and a sweep leg's
@@ -82,6 +85,7 @@ CHAIN_RATE = 0.5                           # raw frames: half speed (see the mod
 DURATION_S = 25.0
 HOLD_TOL_NS = 300_000_000
 LEVEL_TOL_NS = 100_000_000
+MAX_STALE_BLIPS = 2                        # short stale-input retreats of the replay (stale_blips)
 FEATURE_TOL = 1e-6
 FEATURES_ANSWERED = 0.98
 RATE_TOL = (math.radians(0.2), 0.0005)     # rad/s, m/s
@@ -315,6 +319,26 @@ def _last_before(seq: list, lo: int, hi: int | None):
     return seq[k - 1][1] if k > 0 and seq[k - 1][0] >= lo else None
 
 
+def stale_blips(seq: list[tuple]) -> tuple[list[tuple], list[tuple]]:
+    """``seq`` (level changes) without its short stale-input retreats, and those retreats: a
+    RETREAT for a ``*_stale`` reason that is back to the level before it within ``LEVEL_TOL_NS``.
+    The replay's transport makes them (bag_player, /clock and the data on separate DDS readers, on
+    a loaded machine: one 10 ms ``wrench_stale`` at 0.50 s in 1 of about 30 CI runs); the rig,
+    stepping the same core on its own clock, cannot."""
+    kept: list[tuple] = []
+    blips: list[tuple] = []
+    for n, e in enumerate(seq):
+        nxt = seq[n + 1] if n + 1 < len(seq) else None
+        if (e[1] == SafetyState.RETREAT and e[2].endswith('_stale') and kept and nxt is not None
+                and nxt[1:] == kept[-1][1:] and nxt[0] - e[0] <= LEVEL_TOL_NS):
+            blips.append((e, nxt))
+        elif blips and blips[-1][1] is e:
+            continue
+        else:
+            kept.append(e)
+    return kept, blips
+
+
 def check_levels(ep: Episode, live: Streams) -> tuple[str, int]:
     def from_first_ok(seq):
         ch = changes([s for s in seq if s[0] <= ep.end_ns])
@@ -326,6 +350,10 @@ def check_levels(ep: Episode, live: Streams) -> tuple[str, int]:
                           f'{" " + r if r else ""}' for t, lv, r in seq[:6])
         return f'[{shown}{", ..." if len(seq) > 6 else ""}] ({len(seq)} changes)'
     lv_live, lv_rig = from_first_ok(live.levels), from_first_ok(ep.rig.levels)
+    lv_live, blips = stale_blips(lv_live)
+    assert len(blips) <= MAX_STALE_BLIPS, \
+        (f'{len(blips)} short stale-input retreats of the live supervisor (at most '
+         f'{MAX_STALE_BLIPS}): {[(round((a[0] - ep.start_ns) * 1e-9, 2), a[2]) for a, _ in blips]}')
     assert lv_live and lv_live[0][0] - ep.start_ns <= 1_000_000_000, \
         f"the live supervisor was not OK within 1 s of the bag's start: {changes(live.levels)}"
     if [s[1:] for s in lv_live] != [s[1:] for s in lv_rig]:
@@ -338,7 +366,10 @@ def check_levels(ep: Episode, live: Streams) -> tuple[str, int]:
     late = [(a[0] - b[0]) * 1e-9 for a, b in zip(lv_live[1:], lv_rig[1:], strict=True)
             if abs(a[0] - b[0]) > LEVEL_TOL_NS]
     assert not late, f"supervisor level changes off the rig's by {late} s"
-    return f'supervisor levels {text(lv_live)}', lv_live[0][0]
+    blipped = (f'; {len(blips)} short stale-input retreats left out: '
+               + ', '.join(f'{(a[0] - ep.start_ns) * 1e-9:.2f} s {a[2]} '
+                           f'{(b[0] - a[0]) * 1e-6:.0f} ms' for a, b in blips)) if blips else ''
+    return f'supervisor levels {text(lv_live)}{blipped}', lv_live[0][0]
 
 
 def check_vz(ep: Episode, live: Streams, ok_ns: int) -> str:
