@@ -327,15 +327,16 @@ def stale_blips(seq: list[tuple]) -> tuple[list[tuple], list[tuple]]:
     stepping the same core on its own clock, cannot."""
     kept: list[tuple] = []
     blips: list[tuple] = []
-    for n, e in enumerate(seq):
-        nxt = seq[n + 1] if n + 1 < len(seq) else None
+    n = 0
+    while n < len(seq):
+        e, nxt = seq[n], seq[n + 1] if n + 1 < len(seq) else None
         if (e[1] == SafetyState.RETREAT and e[2].endswith('_stale') and kept and nxt is not None
                 and nxt[1:] == kept[-1][1:] and nxt[0] - e[0] <= LEVEL_TOL_NS):
-            blips.append((e, nxt))
-        elif blips and blips[-1][1] is e:
-            continue
+            blips.append((e, nxt))                 # the retreat and its return, both left out
+            n += 2
         else:
             kept.append(e)
+            n += 1
     return kept, blips
 
 
