@@ -184,9 +184,11 @@ def test_safety_stack_over_dds(start_stack, rclpy_context, spin) -> None:
     it = iter(story)
     assert all(step in it for step in expected), story
     assert not any(reason == 'wrench_nonfinite' for _, reason in story)
-    stale = [t for t, _, reason in states[1:] if reason == 'wrench_stale']
-    assert not stale or gaps, \
-        f'wrench_stale at {stale} s with no lapse of the wrench stream over {LAPSE_S} s'
+    unexplained = [t for t, _, reason in states[1:] if reason == 'wrench_stale'
+                   and not any(a <= t <= b for a, b in lapsed)]
+    assert not unexplained, \
+        (f'wrench_stale at {unexplained} s, outside every lapse of the wrench stream over '
+         f'{LAPSE_S} s ({gaps})')
 
     # The admittance loop reported the error against its 3 N target as the force passed it.
     assert forces and all(f.force_target_n == 3.0 for f in forces)
