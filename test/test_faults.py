@@ -52,6 +52,7 @@ import subprocess
 import threading
 import time
 import xmlrpc.client
+from itertools import pairwise
 from pathlib import Path
 
 import pytest
@@ -264,6 +265,11 @@ class Graph:
         with self.w.lock:
             return [e for e in self.w.dimc if e[0] >= t]
 
+    def moving_since(self, t: float) -> list[float]:
+        """When a non-zero DIMC command arrived, from ``t`` on."""
+        with self.w.lock:
+            return [t_ for t_ in self.w.moving if t_ >= t]
+
     def dimc_held(self, since: float, reasons: tuple[str, ...]):
         """When DIMC first reported a hold reason in ``reasons`` after ``since`` (or None)."""
         return lambda: next((t for t, _, r in self.dimc_since(since) if r in reasons), None)
@@ -378,13 +384,12 @@ def test_a_step_back_of_dimcs_wall_clock_keeps_it_commanding(graph):
     time.sleep(4.0)
     t_end = time.monotonic()
     states = [(t, r) for t, _, r in g.dimc_since(t0)]
-    with g.w.lock:
-        moving = [t for t in g.w.moving if t >= t0]
+    moving = g.moving_since(t0)
     try:
         # 10 Hz for 4 s: 40 states. Silent for the step (before the fix): none after 0.1 s.
         assert len(states) >= 25, (len(states), g.timeline(t0))
         ends = [t0] + [t for t, _ in states] + [t_end]
-        gap = max(b - a for a, b in zip(ends, ends[1:], strict=False))
+        gap = max(b - a for a, b in pairwise(ends))
         # A loaded machine may let a pose arrive late (a brief pose_stale): most states judge
         # the inputs fresh.
         stale = sum(r in STALE for _, r in states)
@@ -413,8 +418,7 @@ def test_a_step_forward_of_dimcs_wall_clock_holds_it_still_until_the_clocks_agre
     def still():                           # held: its inputs judged old, no moving command
         t = time.monotonic() + 0.3
         time.sleep(2.0)
-        with g.w.lock:
-            late = [t_ for t_ in g.w.moving if t_ > t]
+        late = g.moving_since(t)
         fresh = [r for _, _, r in g.dimc_since(t) if r not in STALE]
         assert not late, f'{len(late)} moving DIMC commands while its inputs looked old'
         assert not fresh, f'inputs judged fresh on a clock 5 s ahead: {fresh[:3]}'
