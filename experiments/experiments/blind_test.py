@@ -2,7 +2,7 @@
 through the lockstep runner, each episode an independent job.
 
     python -m experiments.blind_test table3 [--seed 0] [--poses 7] [--duration-s 120]
-    python -m experiments.blind_test sweep  [--seeds 0-19] [--poses 7]
+    python -m experiments.blind_test sweep  [--seeds 0-19] [--poses 7] [--cache FILE] [--fresh]
     python -m experiments.blind_test hydro  [--duration-s 120]
         common: [--out results/blind_test] [--bags build/blind_test] [--workers 2]
                 [--cluster ADDRESS] [--conditions dimc static] [--no-figures]
@@ -20,7 +20,9 @@ that bag, under the frozen task-relevant-view rule (dimc_controller.view).
 to ``poses.yaml`` before any episode runs; both conditions from each; Table III with Wilson 95 %
 CIs, McNemar's exact p, median and range of the time to first view and of the time held; a
 figure per DIMC episode. ``sweep``: the same over many seeds (success rates with CIs, the
-distribution of the time to first view). ``hydro``: pose1 (the shipped hydro-distension pose) in
+distribution of the time to first view); each finished episode is appended to ``--cache`` as it
+ends, and a later call runs only the episodes missing there (experiments.sweep_cache), so a sweep
+can stop and go on. ``hydro``: pose1 (the shipped hydro-distension pose) in
 each condition with scenarios/hydrodistension.yaml's fill and withdrawal (the schedule's times
 count from the world's start); force peak, retreats, and whether the area stayed above the task
 threshold; the Fig. 8 counterpart.
@@ -191,9 +193,13 @@ def write_poses(path: Path, seed: int, poses: list[dict]) -> None:
 
 
 def run_specs(specs: list[EpisodeSpec], workers: int, cluster: str | None,
-              log=print) -> list[EpisodeResult]:
+              log=print, on_result=None) -> list[EpisodeResult]:
+    """Run ``specs`` on the executor; ``on_result(r)`` is called for each as it finishes (in
+    order), before the next is awaited."""
     from rus_common.executor import make_executor
     out = []
+    if not specs:
+        return out
     with make_executor(cluster, workers) as ex:
         log(f'{len(specs)} episodes on {ex.describe()}')
         for r in ex.map(run_episode, specs, label=lambda s: s.name):
@@ -201,6 +207,8 @@ def run_specs(specs: list[EpisodeSpec], workers: int, cluster: str | None,
             log(f'  {r.spec.name:>14}: {"view" if s["success"] else "----"} first '
                 f'{_fmt(s["time_to_first_view_s"])} held {s["held_s"]:5.1f} s, peak '
                 f'{_fmt(s["force_peak_n"], "N")}, wall {r.wall_s:5.1f} s')
+            if on_result is not None:
+                on_result(r)
             out.append(r)
     return out
 
@@ -374,18 +382,54 @@ def _write_csv(path: Path, results: list[EpisodeResult]) -> None:
                         round(r.wall_s, 1)])
 
 
+def _sweep_key(spec: EpisodeSpec) -> str:
+    from experiments.sweep_cache import episode_key
+    return episode_key(spec.seed, spec.pose['name'], spec.condition, spec.duration_s)
+
+
+def _sweep_record(r: EpisodeResult) -> dict:
+    return {'seed': r.spec.seed, 'pose': r.spec.pose, 'condition': r.spec.condition,
+            'duration_s': r.spec.duration_s, 'score': r.score, 'approach_s': r.approach_s,
+            'wall_s': r.wall_s}
+
+
 def cmd_sweep(args) -> int:
+    """The blind test over many seeds. Finished episodes go to ``--cache`` as they end, so a
+    stopped sweep goes on where it stopped (experiments.sweep_cache)."""
     from experiments.blind_stats import summarize
+    from experiments.sweep_cache import Loaded, SweepCache, fingerprint
     out = Path(args.out)
     seeds = _seeds(args.seeds)
     t0 = time.perf_counter()
-    specs = []
+    cache = SweepCache(Path(args.cache), fingerprint())
+    loaded = Loaded() if args.fresh else cache.load()
+    print(f'{cache.path}: {len(loaded.records)} finished episodes under fingerprint '
+          f'{cache.fingerprint}' + (f', {loaded.other_fingerprint} made under another (ignored)'
+                                    if loaded.other_fingerprint else '')
+          + (f', {loaded.torn} torn lines skipped' if loaded.torn else '')
+          + (' (--fresh: not used)' if args.fresh else ''))
+    specs, by_key = [], {}
     for seed in seeds:
         poses = draw_poses(seed, args.poses)
         write_poses(out / 'sweep_poses' / f'poses_seed{seed}.yaml', seed, poses)
-        specs += [EpisodeSpec(seed, p, c, args.duration_s, None, keep_bag=False, frames=False)
-                  for p in poses for c in args.conditions]
-    results = run_specs(specs, args.workers, args.cluster)
+        for p in poses:
+            for c in args.conditions:
+                spec = EpisodeSpec(seed, p, c, args.duration_s, None, keep_bag=False,
+                                   frames=False)
+                key = _sweep_key(spec)
+                rec = loaded.records.get(key)
+                if rec is not None and (json.dumps(rec['pose'], sort_keys=True)
+                                        == json.dumps(p, sort_keys=True)):
+                    by_key[key] = EpisodeResult(spec, rec['score'], rec['approach_s'],
+                                                rec['wall_s'], {}, None)
+                specs.append(spec)
+    todo = [s for s in specs if _sweep_key(s) not in by_key]
+    cached = len(specs) - len(todo)
+    print(f'{len(specs)} episodes: {cached} from {cache.path}, {len(todo)} to run')
+    for r in run_specs(todo, args.workers, args.cluster,
+                       on_result=lambda r: cache.add(_sweep_key(r.spec), _sweep_record(r))):
+        by_key[_sweep_key(r.spec)] = r
+    results = [by_key[_sweep_key(s)] for s in specs]
     wall = time.perf_counter() - t0
     per_seed = {}
     for seed in seeds:
@@ -395,8 +439,11 @@ def cmd_sweep(args) -> int:
               for c in args.conditions}
     first = sorted(r.score['time_to_first_view_s'] for r in results
                    if r.spec.condition == 'dimc' and r.score['success'])
+    episode_wall = sum(r.wall_s for r in results)
     doc = {'seeds': seeds, 'poses_per_seed': args.poses, 'pooled': pooled,
            'first_view_s': first, 'wall_s': round(wall, 1),
+           'episode_wall_s': round(episode_wall, 1), 'from_cache': cached,
+           'fingerprint': cache.fingerprint,
            'per_seed': {s: {c: (t['conditions'][c]['successes'], t['conditions'][c]['n'])
                             for c in t['conditions']} | {'p': t.get('mcnemar', {}).get('p')}
                         for s, t in per_seed.items()}}
@@ -420,7 +467,9 @@ def cmd_sweep(args) -> int:
         lines.append(f'| {s} | {row.get("dimc", ("-", "-"))[0]}/{row.get("dimc", ("-", "-"))[1]}'
                      f' | {row.get("static", ("-", "-"))[0]}/{row.get("static", ("-", "-"))[1]}'
                      f' | {_num(row["p"], 3)} |')
-    lines += ['', f'Wall time {wall:.0f} s for {len(results)} episodes.']
+    lines += ['', f'{len(results)} episodes, {episode_wall:.0f} s of episode wall time in all '
+              f'({len(results) - cached} run by the last call, {cached} by earlier calls under '
+              f'the same fingerprint {cache.fingerprint}: experiments.sweep_cache).']
     (out / 'sweep.md').write_text('\n'.join(lines) + '\n', encoding='utf-8')
     if first:
         import matplotlib
@@ -548,6 +597,12 @@ def main(argv: list[str] | None = None) -> int:
         elif name == 'sweep':
             sp.add_argument('--seeds', default='0-19')
             sp.add_argument('--poses', type=int, default=7)
+            sp.add_argument('--cache', default=str(ROOT / 'build' / 'blind_test'
+                                                   / 'sweep_episodes.jsonl'),
+                            help='finished episodes, appended as they end; a later sweep runs '
+                                 'only the missing ones')
+            sp.add_argument('--fresh', action='store_true',
+                            help='run every episode again (new records still go to --cache)')
         else:
             sp.add_argument('--seed', type=int, default=0)
     args = ap.parse_args(argv)
