@@ -401,7 +401,7 @@ def cmd_sweep(args) -> int:
     out = Path(args.out)
     seeds = _seeds(args.seeds)
     t0 = time.perf_counter()
-    cache = SweepCache(Path(args.cache), fingerprint())
+    cache = SweepCache(Path(args.cache or out / 'sweep_episodes.jsonl'), fingerprint())
     loaded = Loaded() if args.fresh else cache.load()
     print(f'{cache.path}: {len(loaded.records)} finished episodes under fingerprint '
           f'{cache.fingerprint}' + (f', {loaded.other_fingerprint} made under another (ignored)'
@@ -597,10 +597,9 @@ def main(argv: list[str] | None = None) -> int:
         elif name == 'sweep':
             sp.add_argument('--seeds', default='0-19')
             sp.add_argument('--poses', type=int, default=7)
-            sp.add_argument('--cache', default=str(ROOT / 'build' / 'blind_test'
-                                                   / 'sweep_episodes.jsonl'),
+            sp.add_argument('--cache', default=None,
                             help='finished episodes, appended as they end; a later sweep runs '
-                                 'only the missing ones')
+                                 'only the missing ones (default: OUT/sweep_episodes.jsonl)')
             sp.add_argument('--fresh', action='store_true',
                             help='run every episode again (new records still go to --cache)')
         else:

@@ -1,9 +1,11 @@
 """Finished sweep episodes, kept so that a seed sweep can stop and go on later.
 
 A 20-seed sweep is 280 episodes of 120 s: hours on one 2-core machine. Each finished episode is
-appended to a JSON-lines file (one record per line, flushed and fsynced), so a sweep that is
-killed, paused for another job or split over several sessions goes on where it stopped: the next
-``sweep`` runs only the episodes the file does not hold.
+appended to a JSON-lines file (one record per line, flushed and fsynced; by default
+``results/blind_test/sweep_episodes.jsonl``, beside the summary it feeds, so it can be committed
+and carried to another machine), and a sweep that is killed, paused for another job or split over
+several sessions goes on where it stopped: the next ``sweep`` runs only the episodes the file does
+not hold, and a ``sweep`` over seeds that are all in the file runs nothing and only summarizes.
 
 A record counts only under the **fingerprint** it was made with: a SHA-256 over every file that
 decides an episode's outcome (the shipped configuration, the U-Net model and the source of the

@@ -53,8 +53,7 @@ def test_the_shipped_fingerprint_covers_the_config_and_the_model():
 
 def _sweep(tmp_path: Path, *extra: str) -> dict:
     code = bt.main(['sweep', '--seeds', '0', '--poses', '2', '--duration-s', '2',
-                    '--workers', '1', '--no-figures', '--out', str(tmp_path / 'out'),
-                    '--cache', str(tmp_path / 'episodes.jsonl'), *extra])
+                    '--workers', '1', '--no-figures', '--out', str(tmp_path / 'out'), *extra])
     assert code == 0
     return json.loads((tmp_path / 'out' / 'sweep.json').read_text())
 
@@ -76,7 +75,7 @@ def test_a_stopped_sweep_runs_only_the_missing_episodes(tmp_path, monkeypatch):
     with pytest.raises(Exception, match='stopped'):
         _sweep(tmp_path)
     assert ran == ['s0p1_dimc', 's0p1_static']
-    lines = (tmp_path / 'episodes.jsonl').read_text().splitlines()
+    lines = (tmp_path / 'out' / 'sweep_episodes.jsonl').read_text().splitlines()   # the default
     assert [json.loads(x)['key'] for x in lines] == [episode_key(0, 's0p1', c, 2.0)
                                                       for c in ('dimc', 'static')]
 
