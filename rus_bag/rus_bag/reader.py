@@ -84,7 +84,8 @@ class ReadReport:
     ``error``: what stopped the reading or was skipped, ``''`` for a clean bag.
     ``last_log_time_ns``: the latest log time yielded. ``valid_bytes``: bytes of the files that
     parsed; ``corrupt_chunks``: complete chunks skipped for failing their checks, or missing
-    from the data section though the summary lists them."""
+    from the data section though the summary lists them. ``problems``: the entries of
+    ``error``, one per damaged or skipped part."""
 
     messages: int
     truncated: bool
@@ -92,6 +93,12 @@ class ReadReport:
     last_log_time_ns: int | None
     valid_bytes: int = 0
     corrupt_chunks: int = 0
+    problems: tuple[str, ...] = ()
+
+    @property
+    def intact(self) -> bool:
+        """Every file closed and nothing in it damaged, skipped or repaired."""
+        return not self.truncated and not self.error
 
 
 class _Group(NamedTuple):
@@ -388,11 +395,28 @@ class BagReader:
         r = self._run
         problems = [s.problem for s in self.scans if s.problem]
         problems += [n for s in self.scans for n in s.notes]
+        problems += r.notes
         corrupt = r.corrupt + sum(s.lost_chunks for s in self.scans)
         return ReadReport(
             messages=r.messages, truncated=self.truncated or corrupt > 0,
-            error='; '.join([*problems, *r.notes]), last_log_time_ns=r.last,
-            valid_bytes=sum(s.valid_bytes for s in self.scans), corrupt_chunks=corrupt)
+            error='; '.join(problems), last_log_time_ns=r.last,
+            valid_bytes=sum(s.valid_bytes for s in self.scans), corrupt_chunks=corrupt,
+            problems=tuple(problems))
+
+    @property
+    def chunk_count(self) -> int:
+        """Chunks of the files: those the scan found (a cut one too) and those the summary
+        lists but a damaged record header hid."""
+        return sum(sum(g.compression is not None for g in s.groups) + s.lost_chunks
+                   for s in self.scans)
+
+    @property
+    def summary_message_count(self) -> int | None:
+        """The message count the writer put in the files' statistics records (``None`` when a
+        file has none: not closed, or a foreign writer). A claim, not what can be read."""
+        if any(s.statistics is None for s in self.scans):
+            return None
+        return sum(sum(s.statistics.values()) for s in self.scans)
 
     def messages(self, topics: Iterable[str] | None = None, *, start_ns: int | None = None,
                  stop_ns: int | None = None) -> Iterator[BagMessage]:
@@ -558,7 +582,7 @@ def read_bag(path: str | os.PathLike, topics: Iterable[str] | None = None, *,
     def generate() -> Iterator[BagMessage]:
         yield from reader.messages(topics, start_ns=start_ns, stop_ns=stop_ns)
         report = reader.report
-        if report.truncated or report.error:
+        if not report.intact:
             log.warning('%s: read %d messages up to log time %s ns; %s', path,
                         report.messages, report.last_log_time_ns, report.error)
 

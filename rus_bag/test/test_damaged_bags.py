@@ -1,0 +1,166 @@
+"""A bag with bits flipped in its data section: ``bag_info`` counts what the reader yields (not
+what the summary claims) and says which chunks failed their checks; ``rus_bag_info`` still prints
+what it could read and exits 3 (reported: info showed a bag with 200 flipped bits as healthy
+with 2,884 messages, the player played 0)."""
+
+from __future__ import annotations
+
+import json
+import random
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from std_msgs.msg import String
+
+from rus_bag import bag_info
+from rus_bag import info as info_cli
+from rus_bag import records as rec
+from rus_bag.reader import BagReader, McapScan
+from rus_bag.writer import BagWriter
+
+N = 120
+PERIOD_NS = 5_000_000
+CHUNK_NS = 100_000_000                       # 20 messages per chunk, 6 chunks
+TOPICS = ('/a', '/b')
+
+
+def write_bag(path: Path, compression: str = 'zstd') -> Path:
+    with BagWriter(path, chunk_duration_ns=CHUNK_NS, compression=compression) as w:
+        for k in range(N):
+            w.write(TOPICS[k % 2], String(data=f'{k:04d}' + 'x' * (k % 30)), k * PERIOD_NS)
+    return path
+
+
+def mcap_of(bag: Path) -> Path:
+    return next(bag.glob('*.mcap'))
+
+
+def data_section(data: bytes) -> tuple[int, int]:
+    """[first record after the header, the data end record): schemas, channels, chunks and
+    their message indexes."""
+    pos = len(rec.MAGIC)
+    op, length = rec.RECORD_PREFIX.unpack_from(data, pos)
+    assert op == rec.OP_HEADER
+    start = pos = pos + rec.RECORD_PREFIX.size + length
+    while True:
+        op, length = rec.RECORD_PREFIX.unpack_from(data, pos)
+        if op == rec.OP_DATA_END:
+            return start, pos
+        pos += rec.RECORD_PREFIX.size + length
+
+
+def damage_chunks(bag: Path, which: list[int]) -> None:
+    """One flipped bit in the middle of each listed chunk's compressed records."""
+    path = mcap_of(bag)
+    groups = McapScan(path).groups
+    data = bytearray(path.read_bytes())
+    for i in which:
+        data[groups[i].offset + groups[i].size // 2] ^= 0x10
+    path.write_bytes(bytes(data))
+
+
+def read_counts(bag: Path) -> tuple[Counter, BagReader]:
+    reader = BagReader(bag)
+    return Counter(m.topic for m in reader.messages()), reader
+
+
+def run_info(bag: Path, capsys, *args: str) -> tuple[int, str, str]:
+    try:
+        code = info_cli.main([str(bag), *args]) or 0
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+# --- rus_bag_info -----------------------------------------------------------------------------
+
+def test_an_intact_bag_is_reported_intact_and_exits_0(tmp_path, capsys) -> None:
+    bag = write_bag(tmp_path / 'ok')
+    info = bag_info(bag)
+    assert info['message_count'] == N and info['intact'] and info['damaged'] == []
+    assert info['corrupt_chunks'] == 0 and info['chunks'] == 6
+    code, out, _ = run_info(bag, capsys)
+    assert code == 0 and 'Damaged' not in out
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_every_chunk_damaged_nothing_readable(tmp_path, capsys, compression) -> None:
+    """The reported case: the flips hit every chunk, nothing is readable."""
+    bag = write_bag(tmp_path / 'flipped', compression)
+    damage_chunks(bag, list(range(6)))
+    counts, reader = read_counts(bag)
+    info = bag_info(bag)
+    assert info['message_count'] == sum(counts.values())      # was N: the statistics record's
+    assert info['message_count'] == 0 and not info['intact']
+    assert info['corrupt_chunks'] == reader.report.corrupt_chunks == 6
+    assert info['summary_message_count'] == N                  # what the writer wrote
+    assert all('chunk' in d for d in info['damaged'][:6])
+    code, out, _ = run_info(bag, capsys)
+    assert code == info_cli.EXIT_DAMAGED == 3
+    assert 'Damaged:' in out and '0 of 120' in out and 'failed' in out
+    assert 'Topics:' in out                                   # still prints what it read
+
+
+def test_one_damaged_chunk_is_named_and_the_rest_counted(tmp_path, capsys) -> None:
+    bag = write_bag(tmp_path / 'one')
+    damage_chunks(bag, [2])
+    counts, _ = read_counts(bag)
+    info = bag_info(bag)
+    assert info['message_count'] == N - 20 == sum(counts.values())
+    assert {t: v['count'] for t, v in info['topics'].items()} == dict(counts)
+    assert info['corrupt_chunks'] == 1 and info['chunks'] == 6 and not info['intact']
+    assert len(info['damaged']) == 1 and 'CRC' in info['damaged'][0]
+    assert info['end_ns'] == (N - 1) * PERIOD_NS and info['start_ns'] == 0
+    code, out, _ = run_info(bag, capsys, '--json')
+    assert code == 3
+    assert json.loads(out)['message_count'] == N - 20
+    code, out, _ = run_info(bag, capsys)
+    assert code == 3 and '1 of 6 chunks' in out and f'{N - 20} of {N}' in out
+
+
+def test_a_cut_bag_is_not_intact(tmp_path, capsys) -> None:
+    bag = write_bag(tmp_path / 'cut')
+    path = mcap_of(bag)
+    data = path.read_bytes()
+    path.write_bytes(data[:len(data) * 2 // 3])
+    counts, reader = read_counts(bag)
+    info = bag_info(bag)
+    assert info['truncated'] and not info['intact']
+    assert info['message_count'] == sum(counts.values()) == reader.report.messages
+    code, out, _ = run_info(bag, capsys)
+    assert code == 3 and 'Truncated:' in out
+
+
+FUZZ = settings(max_examples=60, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+
+@pytest.fixture(scope='module')
+def pristine(tmp_path_factory) -> bytes:
+    bag = write_bag(tmp_path_factory.mktemp('pristine') / 'p')
+    return mcap_of(bag).read_bytes()
+
+
+@FUZZ
+@given(bits=st.integers(1, 200), seed=st.integers(0, 2**32 - 1))
+def test_info_counts_exactly_what_the_reader_yields(pristine, tmp_path, bits, seed) -> None:
+    path = tmp_path / 'fuzz.mcap'
+    path.write_bytes(pristine)
+    data = bytearray(pristine)
+    lo, hi = data_section(pristine)
+    rng = random.Random(seed)
+    for _ in range(bits):
+        data[rng.randrange(lo, hi)] ^= 1 << rng.randrange(8)
+    path.write_bytes(bytes(data))
+    reader = BagReader(path)
+    counts = Counter(m.topic for m in reader.messages())
+    info = bag_info(path)
+    assert info['message_count'] == sum(counts.values()) == reader.report.messages
+    assert {t: v['count'] for t, v in info['topics'].items() if v['count']} == dict(counts)
+    assert info['corrupt_chunks'] == reader.report.corrupt_chunks
+    if reader.report.corrupt_chunks or sum(counts.values()) < N:
+        assert not info['intact'] and info['damaged']
