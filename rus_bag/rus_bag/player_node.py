@@ -8,8 +8,14 @@ subscribers), transient local where the recorded publishers were (or the topic i
 ``latched_topics``), and the recorded deadline where there was one (the supervisor's command
 subscriptions match nothing else). Timing: the message at bag time ``t`` is published at
 ``(t - start) / rate`` after the start (:mod:`rus_bag.playback`), from a playback thread while
-the executor serves the node. At the end of the bag the node exits 0, unless ``loop``; a bag
-that cannot be opened exits 2 naming ``bag``.
+the executor serves the node.
+
+A damaged bag plays what is valid: chunks that fail their checks are skipped, and the end of
+each pass logs how many and which. Exit codes: 0 at the end of the bag (never, with ``loop``)
+having published at least one message; 1 nothing was published (every chunk damaged, or the
+topics, ``start_offset_s`` or missing message types left nothing; ``loop`` stops then too) or
+the bag could not be read during playback; 2 a bad parameter, or a bag that cannot be opened
+or holds no messages (naming ``bag``).
 """
 
 from __future__ import annotations
@@ -28,13 +34,15 @@ from rus_bag.layout import normalize_topic
 from rus_bag.params import PlayerParams, parse_remaps, split_list
 from rus_bag.playback import schedule
 from rus_bag.qos_meta import load_profiles, playback_qos
-from rus_bag.reader import BagMessage, BagReader, message_class
+from rus_bag.reader import BagMessage, BagReader, ReadReport, message_class
 from rus_common.node_main import main_for
 from rus_common.params import ConfigError, declare
 
 CLOCK_TOPIC = '/clock'
 DONE_CHECK_S = 0.05
 ACK_TIMEOUT_S = 2.0
+EXIT_NOTHING_PLAYED = 1
+EXIT_PLAYBACK_FAILED = 1
 
 
 class BagPlayerNode(Node):
@@ -59,6 +67,7 @@ class BagPlayerNode(Node):
                 self._publisher(topic, msgtype)
         self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, 10) if p.clock else None
         self.published = 0
+        self.last_report: ReadReport | None = None
         self.exit_code = 0
         self._stop = threading.Event()
         self._done = threading.Event()
@@ -141,30 +150,54 @@ class BagPlayerNode(Node):
                 self._publish_clock(due.bag_time_ns)
             else:
                 self._publish(due.message)
-        report = reader.report
+        report = self.last_report = reader.report
         log(f'played {report.messages} messages ({self.published} published in all) in '
             f'{(time.monotonic_ns() - t0) / 1e9:.2f} s')
-        if report.truncated or report.error:
-            self.get_logger().warn(f'{p.bag}: {report.error}')
+        if not report.intact:
+            skipped = (f'skipped {report.corrupt_chunks} damaged chunk(s)'
+                       if report.corrupt_chunks else 'read as far as it is valid')
+            self.get_logger().warn(f'{p.bag}: {skipped}: {report.error}')
         return True
+
+    def _nothing_played(self) -> str:
+        """Why the pass just played published no message."""
+        r = self.last_report
+        if r is None or r.messages:
+            return 'no message of a type that is installed and played'
+        if r.corrupt_chunks:
+            return (f'{r.corrupt_chunks} damaged chunk(s) skipped and no valid message left to '
+                    'play')
+        if not r.intact:
+            return 'the bag is cut or damaged before its first complete message'
+        return 'no message on the played topics after start_offset_s'
 
     def _play(self) -> None:
         log = self.get_logger().info
         try:
             if not self._wait_start():
                 return
-            while self._play_once(log) and self.params.loop:
-                pass
+            while True:
+                before = self.published
+                if not self._play_once(log):
+                    return                                      # stopped
+                if self.published == before:
+                    break                   # a pass that played nothing: so would the next
+                if not self.params.loop:
+                    break
+            if self.published == 0:
+                self.get_logger().error(f'{self.params.bag}: played nothing: '
+                                        f'{self._nothing_played()}')
+                self.exit_code = EXIT_NOTHING_PLAYED
             for pub in self._pubs.values():
                 if pub.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
                     pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
         except BagError as exc:
             self.get_logger().error(f'playback failed: {exc}')
-            self.exit_code = 1
+            self.exit_code = EXIT_PLAYBACK_FAILED
         except Exception as exc:  # the context shut down under the thread
             if not self._stop.is_set():
                 self.get_logger().error(f'playback failed: {exc!r}')
-                self.exit_code = 1
+                self.exit_code = EXIT_PLAYBACK_FAILED
         finally:
             self._done.set()
 

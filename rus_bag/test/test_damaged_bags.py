@@ -1,23 +1,28 @@
-"""A bag with bits flipped in its data section: ``bag_info`` counts what the reader yields (not
-what the summary claims) and says which chunks failed their checks; ``rus_bag_info`` still prints
-what it could read and exits 3 (reported: info showed a bag with 200 flipped bits as healthy
-with 2,884 messages, the player played 0)."""
+"""A bag with bits flipped in its data section, through each tool: ``bag_info`` counts what the
+reader yields (not what the summary claims) and says which chunks failed their checks;
+``rus_bag_info`` still prints what it could read and exits 3; ``bag_player`` plays what is valid,
+says what it skipped, and exits 1 when that is nothing (reported: info showed a bag with 200
+flipped bits as healthy with 2,884 messages, the player played 0 and exited 0)."""
 
 from __future__ import annotations
 
 import json
 import random
+import subprocess
+import sys
 from collections import Counter
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from rus_bag import bag_info
 from rus_bag import info as info_cli
 from rus_bag import records as rec
+from rus_bag.player_node import BagPlayerNode
 from rus_bag.reader import BagReader, McapScan
 from rus_bag.writer import BagWriter
 
@@ -164,3 +169,46 @@ def test_info_counts_exactly_what_the_reader_yields(pristine, tmp_path, bits, se
     assert info['corrupt_chunks'] == reader.report.corrupt_chunks
     if reader.report.corrupt_chunks or sum(counts.values()) < N:
         assert not info['intact'] and info['damaged']
+
+
+# --- bag_player -------------------------------------------------------------------------------
+
+def _player(*ros_args: str) -> subprocess.CompletedProcess:
+    exe = Path(sys.executable).parent / 'bag_player'
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-m', 'rus_bag.player_node']
+    return subprocess.run([*cmd, '--ros-args', *ros_args], capture_output=True, text=True,
+                          timeout=60)
+
+
+@pytest.mark.parametrize('loop', [False, True])
+def test_the_player_exits_1_when_it_played_nothing(tmp_path, loop) -> None:
+    bag = write_bag(tmp_path / 'dead')
+    damage_chunks(bag, list(range(6)))
+    proc = _player('-p', f'bag:={bag}', '-p', 'rate:=0.0', '-p', f'loop:={str(loop).lower()}')
+    log = proc.stdout + proc.stderr
+    assert proc.returncode == 1, log                            # was 0 (and loop never ended)
+    assert 'played nothing' in log and '6 damaged chunk' in log, log
+
+
+def test_the_player_plays_what_is_valid_and_says_what_it_skipped(in_process, spin, tmp_path,
+                                                                  capfd) -> None:
+    bag = write_bag(tmp_path / 'partly')
+    damage_chunks(bag, [1, 4])
+    got: list[str] = []
+
+    def factory():
+        return BagPlayerNode(parameter_overrides=[
+            Parameter('bag', value=str(bag)), Parameter('rate', value=0.0),
+            Parameter('wait_for_subscribers', value=2)])
+
+    node, probe, ex = in_process(factory)
+    for t in TOPICS:
+        probe.create_subscription(String, t, lambda m: got.append(m.data), 200)
+    with pytest.raises(SystemExit) as done:
+        spin(ex, lambda: False, 20.0)
+    assert done.value.code == 0
+    spin(ex, lambda: len(got) == N - 40, 2.0)
+    assert node.published == N - 40
+    assert sorted(int(d[:4]) for d in got) == [k for k in range(N) if k // 20 not in (1, 4)]
+    err = capfd.readouterr().err
+    assert 'skipped 2 damaged chunk' in err, err
