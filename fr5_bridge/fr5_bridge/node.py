@@ -33,7 +33,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from fr5_bridge.client import RpcClient, StateLink
 from fr5_bridge.convert import deg_to_rad, pose_to_si
-from fr5_bridge.params import BridgeParams
+from fr5_bridge.params import BridgeParams, controller_host
 from fr5_bridge.protocol import RobotState
 from fr5_bridge.runner import SessionRunner
 from fr5_bridge.session import BridgeSession
@@ -53,7 +53,7 @@ class Fr5BridgeNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('fr5_bridge', **kwargs)
         self.params = p = declare(self, BridgeParams)
-        self.host = p.resolved_host
+        self.host = controller_host(p)      # a name that resolves nowhere: ConfigError here
         self._log = self.get_logger()
         self.rpc = RpcClient(self.host, p.rpc_port, p.rpc_timeout_s)
         self.session = BridgeSession(p.session_config(), p.servo_limits())

@@ -5,11 +5,21 @@ period that is 0.08 mm and 0.04 deg per step, the defaults here. A step is cappe
 speed limits the supervisor reads too (:mod:`rus_common.safety_limits`: 20 mm/s, 15 deg/s)
 whatever the servo period, so this file can make the bridge stricter than the supervisor, never
 laxer.
+
+The controller address (``host``) is checked in two steps: its form here, in the schema (an IP
+address of one host, or a host name by RFC 1123), and, at start-up, that it resolves
+(:func:`controller_host`). A mistyped address or a name that resolves nowhere is a
+configuration error naming the parameter; a valid address where nothing answers is not (the
+arm may be powered later): the bridge retries it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import ipaddress
+import re
+import socket
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from fr5_bridge.protocol import DEFAULT_ARM_HOST, RPC_PORT, SIM_HOST, STATE_PORT
@@ -17,20 +27,84 @@ from fr5_bridge.servo import ServoLimits
 from fr5_bridge.session import SessionConfig
 from rus_common.payload import PayloadParams
 from rus_common.safety_limits import HARD_MAX_ANGULAR_SPEED_DEG_S, HARD_MAX_LINEAR_SPEED_MM_S
-from rus_common.schema import ParameterValueError, param, validate
+from rus_common.schema import ConfigError, ParameterValueError, describe, param, validate
 
 BACKEND_HOSTS = {'sim': SIM_HOST, 'fr5': DEFAULT_ARM_HOST}
 HARD_MAX_CMD_TIMEOUT_S = 0.2
 HARD_MAX_STATE_TIMEOUT_S = 0.5
 # The probe TCP of the simulated probe: its face 185 mm along flange z, axes = flange axes.
 DEFAULT_TOOL_COORD = (0.0, 0.0, 185.0, 0.0, 0.0, 0.0)
+_HOST_LABEL = re.compile(r'[A-Za-z0-9](?:[A-Za-z0-9-]{0,61}[A-Za-z0-9])?')
+_SCOPE_ID = re.compile(r'[A-Za-z0-9_.-]{1,15}')       # an interface name or index (IFNAMSIZ)
+
+
+def _address(host: str) -> ipaddress.IPv4Address | ipaddress.IPv6Address | None:
+    try:
+        return ipaddress.ip_address(host)
+    except ValueError:
+        return None
+
+
+def host_problem(host: str) -> str:
+    """Why ``host`` cannot be the controller's address, '' if it can.
+
+    An address: IPv4 in dotted-quad form (``192.168.58.2``) or IPv6 (``fe80::1%eth0``), of one
+    host (not 0.0.0.0, ``::``, a broadcast or multicast address). A name: RFC 1123 labels
+    (letters, digits, inner hyphens, 1-63 characters each, 253 in all, an optional final dot),
+    the last label not all digits, so that a mistyped address (``192.168.58.999``, ``127.1``)
+    is refused rather than looked up as a name. No port, scheme, path, space or brackets.
+    """
+    addr = _address(host)
+    if addr is not None:
+        if addr.is_unspecified or addr.is_multicast or (
+                addr.version == 4 and addr == ipaddress.IPv4Address('255.255.255.255')):
+            return f'{describe(host)} is not the address of one host'
+        scope = getattr(addr, 'scope_id', None)
+        if scope is not None and not _SCOPE_ID.fullmatch(scope):
+            return f'{describe(host)}: {describe(scope)} is not an interface name'
+        return ''
+    name = host[:-1] if host.endswith('.') else host
+    labels = name.split('.')
+    if not name or len(name) > 253 or not all(_HOST_LABEL.fullmatch(x) for x in labels):
+        return (f'{describe(host)} is neither an IP address (e.g. 192.168.58.2) nor a host '
+                'name (letters, digits, hyphens and dots; no port, scheme or spaces)')
+    if labels[-1].isdigit():
+        return (f'{describe(host)} is not an IP address: four numbers 0-255 separated by dots, '
+                'e.g. 192.168.58.2')
+    return ''
+
+
+def controller_host(p: BridgeParams,
+                    getaddrinfo: Callable[..., list] | None = None) -> str:
+    """The controller address the clients connect to (``p.resolved_host``), once it is known
+    to resolve; raises :class:`ConfigError` naming ``host`` if it does not.
+
+    An IP address is checked by the resolver without a DNS query (``AI_NUMERICHOST``: an IPv6
+    scope must name an interface of this machine); a name is looked up once (which may take the
+    resolver's timeout when no DNS server answers). The clients connect by the name, so a
+    changed DNS entry is followed. ``getaddrinfo`` (default :func:`socket.getaddrinfo`) is for
+    tests.
+    """
+    resolve = getaddrinfo or socket.getaddrinfo
+    host = p.resolved_host
+    flags = socket.AI_NUMERICHOST if _address(host) is not None else 0
+    try:
+        found = resolve(host, p.rpc_port, type=socket.SOCK_STREAM, flags=flags)
+    except (OSError, UnicodeError) as exc:       # socket.gaierror is an OSError
+        raise ConfigError(f"parameter 'host': {describe(host)} does not resolve ({exc}); give "
+                          "the controller's IP address (the FR5 default is "
+                          f'{DEFAULT_ARM_HOST})') from None
+    if not found:
+        raise ConfigError(f"parameter 'host': {describe(host)} resolves to no address")
+    return host
 
 
 @dataclass(frozen=True)
 class BridgeParams(PayloadParams):
     backend: str = param('sim', "Controller: 'sim' (emulator on 127.0.0.1) or 'fr5' (the arm)",
                          read_only=True, choices=BACKEND_HOSTS)
-    host: str = param('', 'Controller address; empty = by backend (sim 127.0.0.1, fr5 '
+    host: str = param('', 'Controller address: an IP address, or a host name that resolves at '
+                      'start-up; empty = by backend (sim 127.0.0.1, fr5 '
                       f'{DEFAULT_ARM_HOST})', read_only=True)
     rpc_port: int = param(RPC_PORT, 'XML-RPC command port', minimum=1, maximum=65535,
                           read_only=True)
@@ -111,6 +185,8 @@ class BridgeParams(PayloadParams):
         for name in ('probe_frame', 'base_frame'):
             if not getattr(self, name):
                 raise ParameterValueError(name, 'must not be empty')
+        if self.host and (why := host_problem(self.host)):
+            raise ParameterValueError('host', why)
 
     @property
     def resolved_host(self) -> str:

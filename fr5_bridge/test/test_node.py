@@ -89,3 +89,55 @@ def test_state_stamps_only_increase_even_for_frames_of_one_receive(in_process, s
         assert back == 0, f'{topic}: {back} of {len(stamps) - 1} stamps not after the previous'
         now = node.get_clock().now().nanoseconds
         assert 0 <= now - stamps[-1] < 10 ** 9             # on the node clock
+
+
+# ================================================================== the controller address
+BAD_HOSTS = ['192.168.58.999', 'fr5 arm', ' 192.168.58.2', '0.0.0.0', 'http://192.168.58.2',
+             '192.168.58.2:20003']
+
+
+@pytest.mark.parametrize('host', BAD_HOSTS)
+def test_a_malformed_host_stops_start_up_naming_it(rclpy_context, host: str) -> None:
+    with pytest.raises(ConfigError, match="parameter 'host'"):
+        Fr5BridgeNode(parameter_overrides=[Parameter('backend', value='fr5'),
+                                           Parameter('host', value=host)])
+
+
+def test_a_host_name_that_does_not_resolve_stops_start_up(rclpy_context, monkeypatch) -> None:
+    """A name (not an address) is resolved once at start-up; a name nothing resolves is a
+    configuration error, not a reason to retry forever. (The resolver is faked: no DNS.)"""
+    import socket
+
+    asked: list[str] = []
+
+    def nowhere(host, *args, **kwargs):
+        asked.append(host)
+        raise socket.gaierror(socket.EAI_NONAME, 'Name or service not known')
+
+    monkeypatch.setattr(socket, 'getaddrinfo', nowhere)
+    with pytest.raises(ConfigError, match="parameter 'host'.*fr5-arm.lab"):
+        Fr5BridgeNode(parameter_overrides=[Parameter('backend', value='fr5'),
+                                           Parameter('host', value='fr5-arm.lab')])
+    assert 'fr5-arm.lab' in asked
+
+
+def test_a_malformed_host_exits_2_at_start_up() -> None:
+    """Through the console script: a fatal line naming the parameter and exit code 2, at once
+    (it used to start and retry the address forever)."""
+    import os
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable).parent / 'fr5_bridge'
+    cmd = [str(exe)] if exe.exists() else [sys.executable, '-c',
+                                          'from fr5_bridge.node import main; main()']
+    env = dict(os.environ, ROS_DOMAIN_ID='221', ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    try:
+        proc = subprocess.run([*cmd, '--ros-args', '-p', 'backend:=fr5', '-p',
+                               'host:=192.168.58.999'], capture_output=True, text=True,
+                              timeout=30, env=env)
+    except subprocess.TimeoutExpired:
+        pytest.fail('the bridge was still running after 30 s with host 192.168.58.999')
+    out = proc.stderr + proc.stdout
+    assert proc.returncode == 2, out
+    assert "parameter 'host'" in out and '192.168.58.999' in out, out

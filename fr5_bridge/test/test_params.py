@@ -98,3 +98,67 @@ def test_step_caps_are_bounded_by_the_shared_hard_speed_limits() -> None:
         with pytest.raises(ParameterValueError, match="'max_step_deg'"):
             BridgeParams(cmd_period_s=period, max_step_mm=at_mm, max_step_deg=at_deg * 1.01,
                          cmd_timeout_s=0.05)
+
+
+# ================================================================== the controller address
+@pytest.mark.parametrize('host', [
+    '192.168.58.999', '192.168.58', '127.1', '1.2.3.4.5', 'fr5 arm', ' 192.168.58.2',
+    '192.168.58.2 ', '\t', 'http://192.168.58.2', '192.168.58.2:20003', '[::1]', 'fr5_arm',
+    '-fr5', 'fr5-', 'a..b', '.fr5', 'x' * 64 + '.lab', 'é.lab', '0.0.0.0', '::',
+    '255.255.255.255', '224.0.0.1', 'ff02::1', '192.168.58.2/24', 'fr5\x00',
+])
+def test_a_malformed_host_is_refused_naming_it(host: str) -> None:
+    with pytest.raises(ParameterValueError, match="parameter 'host'") as err:
+        BridgeParams(backend='fr5', host=host)
+    assert err.value.name == 'host'
+    if host == '192.168.58.999':
+        assert "'192.168.58.999'" in str(err.value)
+
+
+@pytest.mark.parametrize('host', ['192.168.58.2', '10.0.0.7', '127.0.0.1', '::1',
+                                  'fe80::1%eth0', 'localhost', 'fr5-arm.lab', 'FR5.local.',
+                                  'arm1', ''])
+def test_a_host_address_or_name_is_accepted(host: str) -> None:
+    assert BridgeParams(backend='fr5', host=host).resolved_host == (host or '192.168.58.2')
+
+
+def test_an_address_is_checked_without_dns_a_name_resolved_once() -> None:
+    """``controller_host``: an address goes to the resolver as a number only (AI_NUMERICHOST,
+    no DNS query); a name is looked up once. Either way the clients get the host as given (a
+    changed DNS entry is followed)."""
+    import socket
+
+    from fr5_bridge.params import controller_host
+    from rus_common.schema import ConfigError
+
+    asked: list[tuple] = []
+
+    def resolver(answer):
+        def getaddrinfo(host, port, *args, flags=0, **kwargs):
+            asked.append((host, port, flags))
+            if flags & socket.AI_NUMERICHOST:
+                return [(socket.AF_INET, socket.SOCK_STREAM, 6, '', (host, port))]
+            if answer is None:
+                raise socket.gaierror(socket.EAI_NONAME, 'Name or service not known')
+            return [(socket.AF_INET, socket.SOCK_STREAM, 6, '', (answer, port))]
+        return getaddrinfo
+
+    assert controller_host(BridgeParams(), resolver(None)) == '127.0.0.1'
+    assert controller_host(BridgeParams(backend='fr5', host='::1'), resolver(None)) == '::1'
+    assert [flags for *_, flags in asked] == [socket.AI_NUMERICHOST] * 2
+    asked.clear()
+    p = BridgeParams(backend='fr5', host='fr5-arm.lab')
+    assert controller_host(p, resolver('192.168.58.2')) == 'fr5-arm.lab'
+    assert asked == [('fr5-arm.lab', p.rpc_port, 0)]
+    with pytest.raises(ConfigError, match="parameter 'host': 'fr5-arm.lab' does not resolve"):
+        controller_host(p, resolver(None))
+
+
+def test_an_address_scope_must_name_an_interface_of_this_machine() -> None:
+    """The real resolver, numeric only (no DNS): an IPv6 scope naming no interface here."""
+    from fr5_bridge.params import controller_host
+    from rus_common.schema import ConfigError
+
+    with pytest.raises(ConfigError, match="parameter 'host'"):
+        controller_host(BridgeParams(backend='fr5', host='fe80::1%nosuchif0'))
+    assert controller_host(BridgeParams(backend='fr5', host='192.0.2.10')) == '192.0.2.10'
