@@ -25,6 +25,7 @@ import numpy as np
 import yaml
 
 from dataset_tools.decode import DecodeError, decode_image, decode_imu_batch
+from dataset_tools.errors import DatasetError
 
 IMU_TOPIC = 'sonologger/imu'
 IMAGE_TOPIC = 'us/image_raw'
@@ -32,7 +33,7 @@ FRAME_SHAPE = (512, 128)
 DECIMATE = (4, 2)            # rows (samples), cols (beams) of the change image
 
 
-class CorpusError(ValueError):
+class CorpusError(DatasetError):
     """The corpus directory or its mount calibration is unusable."""
 
 
@@ -90,6 +91,7 @@ class ReadInfo:
     last_log_time_ns: int | None
     bad_frames: int
     bad_imu: int
+    corrupt_chunks: int = 0
 
 
 class SessionData(NamedTuple):
@@ -144,7 +146,7 @@ def read_session(bag: Path | str) -> SessionData:
     imu = ImuArrays(t[order].astype(np.int64), q[order], w[order], a[order])
     frames = FrameSeries(np.asarray(t_fr, np.int64), np.asarray(change, float))
     info = ReadInfo(rep.messages, rep.truncated, rep.error, rep.last_log_time_ns, bad_frames,
-                    bad_imu)
+                    bad_imu, rep.corrupt_chunks)
     return SessionData(imu, frames, info)
 
 

@@ -65,12 +65,14 @@ import csv
 import math
 import os
 from dataclasses import asdict, dataclass, field
-from decimal import ROUND_HALF_EVEN, Decimal, InvalidOperation
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from dataset_tools.errors import DatasetError
+from dataset_tools.table import read_rows
 from dimc_controller.view import HOLD_S, ViewTracker, shows_view
 from rus_bag import BagError, BagReader
 
@@ -94,7 +96,7 @@ _FIND, _HOLD = 1, 2
 CSV_COLUMNS = ('t_s', 'area', 'dx', 'largest_component_fraction', 'mask_present', 'force_n')
 
 
-class EpisodeError(ValueError):
+class EpisodeError(DatasetError):
     """The input cannot be scored (no such bag, no features, a malformed CSV, a bad start)."""
 
 
@@ -454,85 +456,21 @@ def load_bag(path: str | os.PathLike) -> Episode:
                    truncated=report.truncated, messages=report.messages, read_error=error)
 
 
-_TRUE = {'1', 'true', 'yes'}
-_FALSE = {'0', 'false', 'no'}
-
-
-class _Row:
-    """One CSV row's cells by column name, with errors that name the column and the row."""
-
-    def __init__(self, path: Path, row_no: int, cells: list[str], col: dict[str, int]) -> None:
-        self.path, self.row_no, self.cells, self.col = path, row_no, cells, col
-
-    def error(self, name: str, why: str) -> EpisodeError:
-        return EpisodeError(f'{self.path}: row {self.row_no}, column {name!r}: {why}')
-
-    def text(self, name: str) -> str:
-        i = self.col[name]
-        if i >= len(self.cells):
-            raise self.error(name, 'no cell (the row is short)')
-        return self.cells[i].strip()
-
-    def number(self, name: str, allow_empty: bool = False) -> float:
-        text = self.text(name)
-        if not text and allow_empty:
-            return math.nan
-        try:
-            return float(text)
-        except ValueError:
-            raise self.error(name, f'{text!r} is not a number') from None
-
-    def time_ns(self, name: str) -> int:
-        """Seconds to int ns exactly (a float would lose nanoseconds of epoch times)."""
-        text = self.text(name)
-        try:
-            d = Decimal(text)
-        except InvalidOperation:
-            raise self.error(name, f'{text!r} is not a number') from None
-        if not d.is_finite():
-            raise self.error(name, f'{text!r} is not a finite time')
-        return int((d * 1_000_000_000).to_integral_value(ROUND_HALF_EVEN))
-
-    def flag(self, name: str) -> bool:
-        text = self.text(name).lower()
-        if text not in _TRUE | _FALSE:
-            raise self.error(name, f'{text!r} is not 1/0 or true/false')
-        return text in _TRUE
-
-
 def load_csv(path: str | os.PathLike) -> Episode:
     """The per-frame features CSV of the module docstring. Raises :class:`EpisodeError`
     naming the column and the row (1 = the first row after the header) of the first bad
     cell."""
     path = Path(path)
-    try:
-        f = open(path, newline='', encoding='utf-8-sig')
-    except OSError as exc:
-        raise EpisodeError(f'{path}: cannot read: {exc}') from None
     rows: list[tuple[int, float, float, float, bool, float]] = []
-    with f:
-        try:
-            reader = csv.reader(f)
-            header = [h.strip() for h in next(reader, [])]
-            missing = [c for c in CSV_COLUMNS if c not in header]
-            if missing:
-                raise EpisodeError(f'{path}: missing column {missing[0]!r} (the header has '
-                                   f'{header}; needs {list(CSV_COLUMNS)})')
-            col = {c: header.index(c) for c in CSV_COLUMNS}
-            prev = None
-            for row_no, cells in enumerate(reader, start=1):
-                if not any(c.strip() for c in cells):
-                    continue
-                r = _Row(path, row_no, cells, col)
-                t = r.time_ns('t_s')
-                if prev is not None and t < prev:
-                    raise r.error('t_s', f'{r.text("t_s")} is earlier than the row before')
-                prev = t
-                rows.append((t, r.number('area'), r.number('dx'),
-                             r.number('largest_component_fraction'), r.flag('mask_present'),
-                             r.number('force_n', allow_empty=True)))
-        except (csv.Error, UnicodeDecodeError) as exc:
-            raise EpisodeError(f'{path}: not a readable CSV: {exc}') from None
+    prev = None
+    for r in read_rows(path, CSV_COLUMNS, EpisodeError):
+        t = r.time_ns('t_s')
+        if prev is not None and t < prev:
+            raise r.error('t_s', f'{r.text("t_s")} is earlier than the row before')
+        prev = t
+        rows.append((t, r.number('area'), r.number('dx'),
+                     r.number('largest_component_fraction'), r.flag('mask_present'),
+                     r.number('force_n', allow_empty=True)))
     if not rows:
         raise EpisodeError(f'{path}: no rows after the header')
     t, area, dx, lcf, mask, force = (list(c) for c in zip(*rows, strict=True))

@@ -45,12 +45,15 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from dataset_tools import paths
 from dataset_tools.corpus import list_sessions, load_mount, read_frames, read_session, session_path
+from dataset_tools.errors import ParameterError
 from dataset_tools.features import NO_FRAME, LazyPerception, StampedFeatures
 from dataset_tools.latency import LatencyCurve, LatencyParams, PooledCurve, session_curve
+from dataset_tools.report import DIMC_FILE, OUTPUT_FILES
 from dataset_tools.segmentation import SegmentParams, segment
 from dataset_tools.splits import split_of
-from dataset_tools.stats import DEFAULT_BINS, Behaviour, behaviour
+from dataset_tools.stats import DEFAULT_BINS, MIN_TARGET_CHUNKS, Behaviour, behaviour
 from rus_common.executor import Executor, LocalPool, make_executor, task_label
 
 
@@ -82,12 +85,16 @@ class AnalysisConfig:
 
     def __post_init__(self) -> None:
         if self.workers < 1:
-            raise ValueError(f'AnalysisConfig.workers: must be >= 1, got {self.workers}')
+            raise ParameterError(f'AnalysisConfig.workers: must be >= 1, got {self.workers}')
         if self.preceding_frames < 1 or self.fallback_frames < 0:
-            raise ValueError('AnalysisConfig: preceding_frames >= 1, fallback_frames >= 0')
+            raise ParameterError('AnalysisConfig: preceding_frames >= 1, fallback_frames >= 0')
         if not (math.isfinite(self.still_dx_tol) and self.still_dx_tol > 0):
-            raise ValueError('AnalysisConfig.still_dx_tol: must be a finite number > 0, got '
-                             f'{self.still_dx_tol!r}')
+            raise ParameterError('AnalysisConfig.still_dx_tol: must be a finite number > 0, got '
+                                 f'{self.still_dx_tol!r}')
+        if self.latency_ms is not None and not math.isfinite(self.latency_ms):
+            # NaN was taken for 'not estimated' further on and became 0 ms without a word.
+            raise ParameterError('AnalysisConfig.latency_ms: must be a finite number of ms, got '
+                                 f'{self.latency_ms!r}')
 
 
 class SessionRef(NamedTuple):
@@ -184,6 +191,10 @@ def stage1(ref: SessionRef, r_ps: np.ndarray, config: AnalysisConfig, work: Path
     base = dict(messages=info.messages, error=info.error,
                 last_log_time_ns=info.last_log_time_ns, imu_samples=int(data.imu.t_ns.size),
                 frames=int(data.frames.t_ns.size), bad_frames=info.bad_frames)
+    if info.messages == 0 and (info.truncated or info.error):
+        why = (f'{info.corrupt_chunks} damaged chunk(s) skipped' if info.corrupt_chunks
+               else 'the bag is cut or damaged before its first message')
+        return _skip(ref, f'unreadable: no valid message ({why})', **base)
     if data.frames.t_ns.size == 0:
         return _skip(ref, 'no_frames', **base)
     if data.imu.t_ns.size < 10:
@@ -387,8 +398,9 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
     parameter file (``dimc_path``, default ``<out>/dimc_demonstration.yaml``)."""
     corpus = Path(corpus)
     r_ps = load_mount(corpus)
-    refs = list(sessions) if sessions is not None else session_refs(corpus)
     out_dir = Path(out) if out is not None else None
+    check_outputs(out_dir, dimc_path, config)
+    refs = list(sessions) if sessions is not None else session_refs(corpus)
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
     keep = set(sorted(r.id for r in refs)[:config.curves_kept])
@@ -461,13 +473,28 @@ def analyze(corpus: Path | str, out: Path | str | None = None,
                   latency_sessions=pooled.sessions)
     beh = behaviour(np.asarray(theta), np.asarray(dxs), config.bins,
                     move_theta=np.asarray(m_theta), move_dx=np.asarray(m_dx)) \
-        if len(dxs) >= 10 else None
+        if len(dxs) >= MIN_TARGET_CHUNKS else None
     result = Result(tau_ms, pooled_curve, curves, ordered, beh, counts,
                     np.fromiter(durations.values(), float, len(durations)), out_dir)
     if out_dir is not None:
         from dataset_tools.report import write_outputs
         write_outputs(result, corpus, config, dimc_path)
     return result
+
+
+def check_outputs(out: Path | None, dimc_path: Path | str | None,
+                  config: AnalysisConfig) -> None:
+    """Every path :func:`analyze` will write, checked before any work (:mod:`paths`): the
+    output directory and its files, the DIMC parameter file and the work directory.
+    :class:`dataset_tools.errors.OutputError` names the first that cannot be written."""
+    paths.work_dir(config.work_dir)
+    if out is not None:
+        paths.output_dir(out)
+        for name in OUTPUT_FILES:
+            paths.output_file(out / name)
+    dimc = dimc_path if dimc_path is not None else (out / DIMC_FILE if out is not None else None)
+    if dimc is not None:
+        paths.output_file(dimc, 'DIMC parameter file')
 
 
 def _replace(report: SessionReport, **kw: Any) -> SessionReport:

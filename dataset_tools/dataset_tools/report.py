@@ -28,6 +28,10 @@ if TYPE_CHECKING:
     from dataset_tools.pipeline import AnalysisConfig, Result
 
 DIMC_NODE = 'dimc_controller'
+DIMC_FILE = 'dimc_demonstration.yaml'
+OUTPUT_FILES = ('sessions.csv', 'chunks.csv', 'latency.csv', 'stats.json', 'summary.md',
+                'fig2e_latency.png', 'fig2f_corpus.png', 'fig2g_behaviour.png')
+"""The files written under the output directory (and DIMC_FILE unless another path is given)."""
 
 
 def dimc_document(result: Result, corpus: Path | str) -> dict[str, Any]:
@@ -108,7 +112,7 @@ def write_outputs(result: Result, corpus: Path | str, config: AnalysisConfig,
     fig_corpus(result, config, out / 'fig2f_corpus.png')
     if result.behaviour is not None:
         fig_behaviour(result, out / 'fig2g_behaviour.png')
-        write_dimc(result, corpus, dimc_path or out / 'dimc_demonstration.yaml')
+        write_dimc(result, corpus, dimc_path or out / DIMC_FILE)
 
 
 def stats_document(result: Result, corpus: Path | str, config: AnalysisConfig) -> dict:

@@ -33,12 +33,18 @@ last valid frame before its move (target-present chunks only).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.stats import spearmanr
 
+from dataset_tools.errors import TableError
+from dataset_tools.table import read_rows
+
 AXES = ('theta_x', 'theta_y', 'theta_z')
+MIN_TARGET_CHUNKS = 10
+"""Fewest target-present chunks the statistics are computed from."""
 DEFAULT_BINS = (0.0, 0.03, 0.06, 0.10, math.inf)
 
 
@@ -183,3 +189,23 @@ def behaviour(theta: np.ndarray, dx: np.ndarray, edges: tuple[float, ...] = DEFA
     bins = bin_fractions(np.abs(dx_u), corr, edges)
     db = dead_band_posterior(np.abs(dx_u), corr)
     return Behaviour(axes, AXES[i], i, sign, bins, db, int(dx.size))
+
+
+CHUNK_TABLE_COLUMNS = ('theta_x', 'theta_y', 'theta_z', 'dx', 'valid')
+"""The columns of ``chunks.csv`` (``rus_dataset analyze``) the statistics read."""
+
+
+def load_chunk_table(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """theta (N, 3) deg and dx (N,) of the target-present chunks of a ``chunks.csv``: the rows
+    with ``valid`` 1 (or True) and a dx (empty or ``nan``: no target). Raises
+    :class:`TableError` naming the path, and for a bad cell its row (1 = the first after the
+    header) and column."""
+    theta: list[tuple[float, float, float]] = []
+    dx: list[float] = []
+    for r in read_rows(path, CHUNK_TABLE_COLUMNS, TableError):
+        if r.text('valid') not in ('1', 'True') or r.text('dx') in ('', 'nan'):
+            continue
+        theta.append((r.number('theta_x', finite=True), r.number('theta_y', finite=True),
+                      r.number('theta_z', finite=True)))
+        dx.append(r.number('dx', finite=True))
+    return np.asarray(theta, float).reshape(-1, 3), np.asarray(dx, float)
