@@ -116,27 +116,9 @@ def from_params_file(schema: type[T], path: str | Path, node: str,
     levels), a document or block that is not a mapping, a parameter name that is not a string,
     an integer too large for a float field, a value the schema refuses. Nothing else is raised,
     whatever the file holds (``benchmarks/fuzz.py --target params``)."""
-    import yaml  # a lazy import: the node half never needs it
+    from rus_common.params_file import load  # lazily: params_file imports this module
 
-    try:
-        with open(path, 'rb') as f:
-            raw = f.read(MAX_PARAMS_FILE_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(f'{path}: cannot read: {exc}') from None
-    if len(raw) > MAX_PARAMS_FILE_BYTES:
-        raise ConfigError(f'{path}: larger than {MAX_PARAMS_FILE_BYTES} bytes')
-    try:
-        text = raw.decode('utf-8')
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f'{path}: not UTF-8 ({exc.reason} at byte {exc.start})') from None
-    # libyaml where available: PyYAML's pure-Python parser takes seconds on a few hundred
-    # nested brackets and recurses without a limit.
-    loader = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
-    try:
-        doc = yaml.load(text, Loader=loader)
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError) as exc:
-        # ValueError: an int of more than 4300 digits, a bad timestamp
-        raise ConfigError(f'{path}: not valid YAML: {str(exc)[:300]}') from None
+    doc = load(path)
     doc = {} if doc is None else doc
     if not isinstance(doc, dict):
         raise ConfigError(f'{path}: expected a mapping of node names, got {describe(doc)}')

@@ -84,3 +84,68 @@ def test_describe_is_bounded() -> None:
     assert describe([10 ** 5000]) == 'a list'
     with pytest.raises(ValueError, match='does not fit a float'):
         Params(rate_hz=10 ** 400)
+
+
+# ================================================================== sections, as rcl reads them
+def test_a_yaml_error_is_one_line_naming_the_parameter_and_its_line(tmp_path) -> None:
+    path = tmp_path / 'p.yaml'
+    path.write_text('node:\n  ros__parameters:\n    depth: 3\n    rate_hz: [2.0\n')
+    with pytest.raises(ConfigError) as err:
+        from_params_file(Params, path, 'node')
+    msg = str(err.value)
+    assert '\n' not in msg and msg.startswith(f'{path}: not valid YAML')
+    assert "parameter 'rate_hz' (line 4)" in msg
+
+
+def test_a_yaml_error_outside_the_parameters_names_the_place(tmp_path) -> None:
+    from rus_common.params_file import sections
+    path = tmp_path / 'p.yaml'
+    path.write_text('node:\n  ros__parameters:\n    depth: 3\n  : x\n   bad\n')
+    with pytest.raises(ConfigError) as err:
+        sections(path)
+    msg = str(err.value)
+    assert '\n' not in msg and msg.startswith(f'{path}: not valid YAML at line ')
+    assert 'parameter' not in msg
+
+
+def test_sections_are_the_paths_to_ros_parameters(tmp_path) -> None:
+    from rus_common.params_file import sections
+    path = tmp_path / 'p.yaml'
+    path.write_text('a:\n  ros__parameters: {x: 1}\n'
+                    '/b/c:\n  ros__parameters: {}\n'
+                    'ns:\n  d:\n    ros__parameters:\n      ros__parameters_like: 1\n'
+                    '"/**":\n  ros__parameters: {x: 2}\n'
+                    'not_a_section: {x: 1}\n')
+    assert sections(path) == ['a', '/b/c', 'ns/d', '/**']
+    empty = tmp_path / 'empty.yaml'
+    empty.write_text('# only a comment\n')
+    assert sections(empty) is None
+
+
+@pytest.mark.parametrize(('section', 'fqn', 'applies'), [
+    ('fa', '/fa', True), ('/fa', '/fa', True), ('fa', '/ns/fa', False),
+    ('ns/fa', '/ns/fa', True), ('/ns/fa', '/ns/fa', True), ('/**', '/ns/deep/fa', True),
+    ('/*', '/fa', True), ('/*', '/ns/fa', False), ('/ns/*', '/ns/fa', True),
+    ('/**/fa', '/fa', True), ('/**/fa', '/a/b/fa', True), ('/**/fa', '/a/b/fb', False),
+    ('f', '/fa', False), ('fa_b', '/fa', False),
+])
+def test_a_section_applies_as_rclpy_matches_it(section, fqn, applies) -> None:
+    from rus_common.params_file import section_applies
+    assert section_applies(section, fqn) is applies
+
+
+@pytest.mark.parametrize(('args', 'fqn'), [
+    ([], '/fa'),
+    (['--ros-args', '-r', '__node:=b'], '/b'),
+    (['--ros-args', '-r', '__node:=b', '-r', '__node:=c'], '/b'),
+    (['--ros-args', '-r', 'other:__node:=b'], '/fa'),
+    (['--ros-args', '-r', 'fa:__node:=b', '-r', 'b:__ns:=/x/y'], '/x/y/b'),
+    (['--ros-args', '-r', '__node:=b', '-r', 'fa:__ns:=/x'], '/b'),
+    (['--ros-args', '-r', '__ns:=/', '-r', '__ns:=/x'], '/fa'),
+    (['--ros-args', '-r', 'topic:=other', '--', '-r', '__node:=not_ros'], '/fa'),
+    (['-r', '__node:=not_ros', '--ros-args', '--log-level', 'info', '--remap', '__name:=b'],
+     '/b'),
+])
+def test_the_node_name_after_remapping(args, fqn) -> None:
+    from rus_common.params_file import node_fqn
+    assert node_fqn(['exe', *args], 'fa') == fqn
