@@ -8,27 +8,39 @@
     rus_dataset score EPISODE [--start-s S | --start-ns NS] [--duration-s D] [--json]
                                                           # one control episode (episode.py)
 
-Exit codes: 0 done (for score: the episode was scored, whether it succeeded or not); 1 the
-corpus gave no statistics (too few target-present chunks); 2 bad arguments or an unusable
-corpus or episode (no sessions/, bad mount.yaml, no bag, a malformed CSV, no features).
+Exit codes: 0 done (for score: the episode was scored, whether it succeeded or not); 1 the run
+produced no result, said in one line: no latency estimate (latency), too few target-present
+chunks for statistics (analyze, stats), no IMU samples to segment (segment); 2 bad arguments or
+an unusable input or output, said in one line naming it: no sessions/, bad mount.yaml, no bag
+or not one, a malformed CSV, no features, an --out that is a file, a --dimc that is a
+directory, a missing --work-dir (analyze checks every path it will write before any work, so
+nothing is written or overwritten then).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import sys
 import tempfile
+from collections import Counter
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
 import yaml
 
 if TYPE_CHECKING:
     from dataset_tools.episode import EpisodeScore
+
+
+EXIT_NO_RESULT = 1
+EXIT_BAD_INPUT = 2
+
+
+def _no_result(command: str, reason: str) -> int:
+    print(f'rus_dataset {command}: {reason}', file=sys.stderr)
+    return EXIT_NO_RESULT
 
 
 def _config(args: argparse.Namespace):
@@ -47,8 +59,8 @@ def _analyze(args: argparse.Namespace) -> int:
           f'({c["sessions_skipped"]} skipped, {c["sessions_truncated"]} truncated), '
           f'{c["frames"]} frames, {c["moves"]} moves, {c["chunks"]} chunks')
     if res.behaviour is None:
-        print('too few target-present chunks for statistics', file=sys.stderr)
-        return 1
+        return _no_result('analyze', f'too few target-present chunks for statistics '
+                                     f'({c["target_chunks"]}); the tables are in {args.out}')
     b = res.behaviour
     print('rho ' + ', '.join(f'{a.axis} {a.rho:+.3f}' for a in b.axes)
           + f'; axis {b.axis}, sign {b.sign:+d}, dead band {b.dead_band.dead_band:.3f}')
@@ -57,16 +69,20 @@ def _analyze(args: argparse.Namespace) -> int:
 
 
 def _latency(args: argparse.Namespace) -> int:
+    from dataset_tools import paths
     from dataset_tools.corpus import load_mount
     from dataset_tools.latency import PooledCurve
     from dataset_tools.pipeline import _map, _stage1_task, session_refs
     from rus_common.executor import make_executor
     config = _config(args)
     r_ps = load_mount(args.corpus)
+    refs = session_refs(args.corpus)
+    paths.work_dir(config.work_dir)
     pooled = PooledCurve(config.latency.lags_ms)
+    no_curve: Counter[str] = Counter()
     with make_executor(config.cluster, config.workers) as ex, \
             tempfile.TemporaryDirectory(prefix='rus_dataset_', dir=config.work_dir) as tmp:
-        tasks = [(ref, r_ps, config, Path(tmp)) for ref in session_refs(args.corpus)]
+        tasks = [(ref, r_ps, config, Path(tmp)) for ref in refs]
         for s1 in _map(_stage1_task, tasks, ex, 'latency', config.progress):
             if s1.curve is not None and s1.report.used:
                 pooled.add(s1.curve)
@@ -74,23 +90,33 @@ def _latency(args: argparse.Namespace) -> int:
                       f'({s1.curve.n} frame pairs)')
             elif not s1.report.used:
                 print(f'{s1.report.session}: skipped ({s1.report.reason})')
+                no_curve[s1.report.reason.split(':')[0]] += 1
+            else:
+                no_curve['too few frame pairs'] += 1
+    if not pooled.sessions:
+        why = ', '.join(f'{k} {n}' for k, n in no_curve.items()) or 'the corpus lists none'
+        return _no_result('latency', f'no latency estimate: none of the {len(refs)} '
+                                     f'session(s) gave a latency curve ({why})')
     print(f'pooled latency {pooled.curve.peak_ms:.1f} ms over {pooled.sessions} sessions')
     return 0
 
 
 def _segment(args: argparse.Namespace) -> int:
-    from dataset_tools.corpus import CorpusError, load_mount, read_session
+    from dataset_tools.corpus import load_mount, read_session
     from dataset_tools.segmentation import segment
     mount = Path(args.mount)
-    try:
-        r_ps = load_mount(mount.parent if mount.name == 'mount.yaml' else mount)
-    except CorpusError as exc:
-        print(exc, file=sys.stderr)
-        return 2
+    r_ps = load_mount(mount.parent if mount.name == 'mount.yaml' else mount)
     data = read_session(args.bag)
-    if data.info.truncated or data.info.error:
-        print(f'read {data.info.messages} messages; {data.info.error}', file=sys.stderr)
+    info = data.info
     seg = segment(data.imu, r_ps)
+    if not math.isfinite(seg.gyro_thr):          # segment() had too few samples to run
+        damage = f', {info.corrupt_chunks} damaged chunk(s) skipped' if info.corrupt_chunks \
+            else (', the bag is cut or damaged' if info.truncated or info.error else '')
+        return _no_result('segment', f'{args.bag}: no IMU samples to segment '
+                                     f'({data.imu.t_ns.size} read from {info.messages} '
+                                     f'messages{damage})')
+    if info.truncated or info.error:
+        print(f'read {info.messages} messages; {info.error}', file=sys.stderr)
     print(f'{len(seg.stills)} stills, {len(seg.moves)} moves, {len(seg.chunks)} chunks '
           f'(gyro threshold {seg.gyro_thr:.4f} rad/s, accel {seg.accel_thr:.3f} m/s^2)')
     t0 = int(data.imu.t_ns[0]) if data.imu.t_ns.size else 0
@@ -102,18 +128,12 @@ def _segment(args: argparse.Namespace) -> int:
 
 
 def _stats(args: argparse.Namespace) -> int:
-    from dataset_tools.stats import behaviour
-    theta, dx = [], []
-    with open(args.chunks, newline='') as f:
-        for row in csv.DictReader(f):
-            if row['valid'] in ('1', 'True') and row['dx'] not in ('', 'nan'):
-                theta.append((float(row['theta_x']), float(row['theta_y']),
-                              float(row['theta_z'])))
-                dx.append(float(row['dx']))
-    if len(dx) < 10:
-        print('too few target-present chunks for statistics', file=sys.stderr)
-        return 1
-    b = behaviour(np.asarray(theta), np.asarray(dx))
+    from dataset_tools.stats import MIN_TARGET_CHUNKS, behaviour, load_chunk_table
+    theta, dx = load_chunk_table(args.chunks)
+    if dx.size < MIN_TARGET_CHUNKS:
+        return _no_result('stats', f'too few target-present chunks for statistics in '
+                                   f'{args.chunks} ({dx.size}; needs {MIN_TARGET_CHUNKS})')
+    b = behaviour(theta, dx)
     doc = {'n': b.n, 'rho': {a.axis: round(a.rho, 4) for a in b.axes}, 'axis': b.axis,
            'sign': b.sign, 'dead_band': round(b.dead_band.dead_band, 4),
            'bins': [{'lo': x.lo, 'hi': x.hi if math.isfinite(x.hi) else 'inf', 'n': x.n,
@@ -155,13 +175,9 @@ def _score_lines(path: Path, sc: EpisodeScore) -> list[str]:
 
 
 def _score(args: argparse.Namespace) -> int:
-    from dataset_tools.episode import EpisodeError, score_file
-    try:
-        sc = score_file(args.episode, start_s=args.start_s, start_ns=args.start_ns,
-                        duration_s=args.duration_s)
-    except EpisodeError as exc:
-        print(f'rus_dataset score: {exc}', file=sys.stderr)
-        return 2
+    from dataset_tools.episode import score_file
+    sc = score_file(args.episode, start_s=args.start_s, start_ns=args.start_ns,
+                    duration_s=args.duration_s)
     if args.json:
         print(json.dumps(sc.as_dict(), indent=2))
     else:
@@ -222,15 +238,17 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, 'workers', 1) < 1:
-        print('--workers must be >= 1', file=sys.stderr)
-        return 2
-    from dataset_tools.corpus import CorpusError
+        print(f'rus_dataset {args.command}: --workers must be >= 1', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    from dataset_tools.errors import DatasetError
+    from rus_bag import BagError
     from rus_common.executor import ExecutorError
     try:
         return args.fn(args)
-    except (CorpusError, ExecutorError) as exc:
-        print(exc, file=sys.stderr)
-        return 2
+    except (DatasetError, BagError, ExecutorError) as exc:
+        # Bad input or output, typed where it was found; one line here, no traceback.
+        print(f'rus_dataset {args.command}: {exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
 
 
 if __name__ == '__main__':
