@@ -94,7 +94,7 @@ def _latency(args: argparse.Namespace) -> int:
             else:
                 no_curve['too few frame pairs'] += 1
     if not pooled.sessions:
-        why = ', '.join(f'{k} {n}' for k, n in no_curve.items()) or 'the corpus lists none'
+        why = ', '.join(f'{n} {k}' for k, n in no_curve.items()) or 'the corpus lists none'
         return _no_result('latency', f'no latency estimate: none of the {len(refs)} '
                                      f'session(s) gave a latency curve ({why})')
     print(f'pooled latency {pooled.curve.peak_ms:.1f} ms over {pooled.sessions} sessions')

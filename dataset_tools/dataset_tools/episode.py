@@ -307,7 +307,9 @@ def score_episode(episode: Episode, *, start_s: float | None = None,
     ``duration_s`` seconds. Raises :class:`EpisodeError` for an episode without features or a
     start after its last message."""
     if not episode.feature_ns.size:
-        raise EpisodeError('the episode has no us/features frames')
+        damaged = (f' (the bag is damaged or cut: {episode.messages} messages readable)'
+                   if episode.truncated else '')
+        raise EpisodeError(f'the episode has no us/features frames{damaged}')
     if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
         raise EpisodeError(f'duration_s must be a finite number > 0, got {duration_s}')
     start, start_from = resolve_start(episode, start_s=start_s, start_ns=start_ns)

@@ -197,3 +197,10 @@ def test_the_library_raises_the_typed_error(corpus, tmp_path) -> None:
     assert a_file.read_text() == 'keep\n'
     with pytest.raises(ValueError, match='latency_ms'):
         AnalysisConfig(latency_ms=float('inf'))
+
+
+def test_score_of_a_damaged_bag_says_it_is_damaged(damaged, capsys) -> None:
+    code, _, err = run(capsys, 'score', damaged / 'sessions' / 's000')
+    line = one_line(err)
+    assert code == 2 and 'no us/features' in line
+    assert 'damaged or cut: 0 messages readable' in line, line    # was only 'no us/features'
