@@ -25,6 +25,30 @@ Assumptions where the reference is silent (all deliberate, see the tests):
   is held indefinitely (no controller-side watchdog besides SetRobotStopOnComDisc).
 - A joint target outside the soft limits (ServoJ, MoveJ) latches (1, 22), stops, returns 29.
   ServoCart and GetInverseKin never produce one: their IK respects the limits (else 112).
+- Servo step limits (ServoJ and ServoCart in every mode; the real controller's are not public,
+  these are chosen, the constants below). A step is judged on the commanded joint targets: the
+  joint velocity it implies is v = (q - q_prev) / cmdT, q_prev being the end of the last accepted
+  servo target, and the acceleration (v - v_prev) / cmdT, v_prev being the previous step's velocity
+  while the stream runs, zero from rest: after ServoMoveStart, any stop, a refused step, or a pause
+  of more than SERVO_STREAM_GAP_S (0.1 s) after the last segment ended. Refused, in this order: 29
+  if a joint would exceed MAX_JOINT_SPEED_DEG_S (the URDF velocities, 3.15 rad/s J1-J3, 3.2 rad/s
+  J4-J6) or MAX_JOINT_ACC_DEG_S2 (3000 deg/s^2); 4 (parameter value out of range) if the TCP of the
+  active tool would move faster than MAX_TCP_SPEED_MM_S (1000 mm/s, the usual cobot TCP limit; the
+  FR5 data sheet is not in the reference). 29 ("joint value exceeded") because both are executed as
+  joint servo commands; 4 because the joints could do it but the Cartesian value is out of range. A
+  refused step is not executed and not latched (no fault is documented for it): the previous target
+  is held and the stream may go on, from rest. Why 3000 deg/s^2: our bridge's shaping (step-to-step
+  caps 0.008 mm, 0.004 deg per 8 ms) accelerates the joints at about 100 deg/s^2 even at its hard
+  caps (20 mm/s, 15 deg/s on its 185 mm probe), 30 times below the limit; and from rest one 8 ms
+  step may reach 24 deg/s, more than the bridge's default caps (10 mm/s, 5 deg/s) need of any joint
+  near home (6.5 deg/s for one axis, 9 with all six at once; at most 15 within 20 deg of home), so
+  a bridge that resumes unramped after a stall passes, while a jump from rest to an eighth of the
+  speed limit is refused. (At the hard caps one axis needs 19 deg/s at home, up to 25 within 20 deg
+  of it.) The gap (0.1 s) keeps commands that arrive late (jitter, a busy client) one stream: the
+  bridge itself stops servoing after 50 ms without a command. Commands that arrive faster than
+  their cmdT (a burst) each pass these checks, but their segments would pile up: a segment that
+  starts behind the last target is stretched so that no joint exceeds its speed limit and the TCP
+  moves at most MAX_TCP_SPEED_MM_S along the segment's chord (the arm lags; nothing is refused).
 - StopMotion and ServoMoveEnd stop at once (target := measured joints); StopMotion also ends servo
   mode. A latched fault or e-stop does the same. A blocking MoveJ that is stopped returns 14.
 - E-stop: pressing disables the robot and latches; ResetAllError returns 14 while pressed; after
@@ -70,10 +94,20 @@ ERR_UNREACHABLE = 112
 # Latched error for a soft-limit violation (FWS).
 SOFT_LIMIT_MAIN, SOFT_LIMIT_SUB = 1, 22
 
-MAX_JOINT_SPEED_DEG_S = 180.0
+# MoveJ at vel = ovl = 100 %: every joint at this speed at the peak of the profile.
+MOVEJ_FULL_SPEED_DEG_S = 180.0
+
+# Servo step limits (ServoJ, ServoCart): the module docstring says how they are applied, and
+# why these values (the real controller's are not public).
+MAX_JOINT_SPEED_DEG_S: tuple[float, ...] = tuple(
+    float(np.rad2deg(w)) for w in (3.15, 3.15, 3.15, 3.2, 3.2, 3.2))  # URDF, reference §4.2
+MAX_JOINT_ACC_DEG_S2 = 3000.0
+MAX_TCP_SPEED_MM_S = 1000.0
+SERVO_STREAM_GAP_S = 0.1
 SOFTWARE_VERSION = ('FR5-V1-002(V6.0)', 'V3.9.4', 'V3.9.4-fr5_emulator')
 SDK_VERSION = 'SDK:V2.2.4 Robot:V3.9.4 (fr5_emulator)'
 _LIMITS = np.asarray(JOINT_LIMITS_DEG)
+_MAX_QD = np.asarray(MAX_JOINT_SPEED_DEG_S)
 _ZERO6 = [0.0] * 6
 
 
@@ -200,6 +234,9 @@ class Fr5Controller:
         self._motion_epoch = 0  # bumped on every stop, so blocking waits can tell
         self.servo_cmd_count = 0
         self.last_servo_target = q.copy()
+        self._servo_vel = np.zeros(6)  # joint velocity of the last accepted step [deg/s]
+        self.servo_refusals = 0
+        self.last_servo_refusal = ''  # why the latest refused servo step was refused
 
         self.tool_id = 0
         self.tools: dict[int, np.ndarray] = {0: np.zeros(6)}
@@ -264,6 +301,7 @@ class Fr5Controller:
         self._seg = None
         self._target = q.copy()
         self._cmd_end = q.copy()
+        self._servo_vel = np.zeros(6)
         self._motion_epoch += 1
         self._cond.notify_all()
 
@@ -496,6 +534,7 @@ class Fr5Controller:
             return ERR_EXECUTION
         self._seg = None
         self._cmd_end = self._target.copy()
+        self._servo_vel = np.zeros(6)
         self.servo_active = True
         return OK
 
@@ -513,10 +552,69 @@ class Fr5Controller:
             return ERR_PARAM_VALUE
         return OK
 
-    def _servo_to(self, q: np.ndarray, cmd_t: float) -> None:
-        self._start_segment(q, cmd_t, smooth=False)
+    def _stream_velocity(self) -> np.ndarray:
+        """The joint velocity [deg/s] the next servo step starts from: the last accepted
+        step's while the stream runs, zero once its segment has been over for longer than
+        ``SERVO_STREAM_GAP_S`` (``_stop_now``, ServoMoveStart and a refusal zero it too)."""
+        if (self._seg is None and self._seg_ended_ns is not None
+                and self._last_tick_ns is not None
+                and self._last_tick_ns - self._seg_ended_ns > SERVO_STREAM_GAP_S * 1e9):
+            return np.zeros(6)
+        return self._servo_vel
+
+    def _servo_step_refusal(self, q: np.ndarray, cmd_t: float,
+                            target_T: np.ndarray | None = None) -> tuple[int, str]:
+        """(code, reason) if the step from the last servo target to ``q`` [deg] in ``cmd_t``
+        [s] breaks a servo step limit, else (OK, ''). ``target_T``: the TCP pose at ``q`` if
+        known. Joint speed and acceleration first (29), then the TCP speed (4)."""
+        v = (q - self._cmd_end) / cmd_t
+        over = np.abs(v) / _MAX_QD
+        j = int(np.argmax(over))
+        if over[j] > 1.0 + 1e-9:
+            return ERR_SERVOJ_LIMIT, (f'J{j + 1} speed {abs(v[j]):.1f} deg/s over '
+                                      f'{_MAX_QD[j]:.1f} deg/s')
+        acc = np.abs(v - self._stream_velocity()) / cmd_t
+        j = int(np.argmax(acc))
+        if acc[j] > MAX_JOINT_ACC_DEG_S2 * (1.0 + 1e-9):
+            return ERR_SERVOJ_LIMIT, (f'J{j + 1} acceleration {acc[j]:.0f} deg/s^2 over '
+                                      f'{MAX_JOINT_ACC_DEG_S2:.0f} deg/s^2')
+        if target_T is None:
+            target_T = self.kin.fk_tcp(q, self._tool_T_flange)
+        from_T = self.kin.fk_tcp(self._cmd_end, self._tool_T_flange)
+        speed = float(np.linalg.norm(target_T[:3, 3] - from_T[:3, 3])) * 1e3 / cmd_t
+        if speed > MAX_TCP_SPEED_MM_S * (1.0 + 1e-9):
+            return ERR_PARAM_VALUE, (f'TCP speed {speed:.0f} mm/s over '
+                                     f'{MAX_TCP_SPEED_MM_S:.0f} mm/s')
+        return OK, ''
+
+    def _servo_duration_s(self, q: np.ndarray, cmd_t: float,
+                          target_T: np.ndarray | None) -> float:
+        """``cmd_t``, or longer where the segment starts behind the last target (commands
+        arriving faster than their cmdT, a burst): no joint faster than its speed limit, the
+        TCP no faster than ``MAX_TCP_SPEED_MM_S`` along the segment's chord."""
+        if self._seg is None:        # at the last target: the step limits already hold
+            return cmd_t
+        dur = max(cmd_t, float(np.max(np.abs(q - self._target) / _MAX_QD)))
+        if target_T is None:
+            target_T = self.kin.fk_tcp(q, self._tool_T_flange)
+        from_T = self.kin.fk_tcp(self._target, self._tool_T_flange)
+        dist_mm = float(np.linalg.norm(target_T[:3, 3] - from_T[:3, 3])) * 1e3
+        return max(dur, dist_mm / MAX_TCP_SPEED_MM_S)
+
+    def _servo_to(self, q: np.ndarray, cmd_t: float,
+                  target_T: np.ndarray | None = None) -> int:
+        """Execute one servo step, or refuse it (the previous target is held, from rest)."""
+        code, reason = self._servo_step_refusal(q, cmd_t, target_T)
+        if code:
+            self._servo_vel = np.zeros(6)
+            self.servo_refusals += 1
+            self.last_servo_refusal = reason
+            return code
+        self._servo_vel = (q - self._cmd_end) / cmd_t
+        self._start_segment(q, self._servo_duration_s(q, cmd_t, target_T), smooth=False)
         self.servo_cmd_count += 1
         self.last_servo_target = q.copy()
+        return OK
 
     @rpc(7, 8)
     def ServoJ(self, joint: Any, ex: Any, acc: Any, vel: Any, cmd_t: Any, filter_t: Any,
@@ -533,8 +631,7 @@ class Fr5Controller:
         if not self._in_limits(q):
             self._latch(SOFT_LIMIT_MAIN, SOFT_LIMIT_SUB)
             return ERR_SERVOJ_LIMIT
-        self._servo_to(q, cmd_t)
-        return OK
+        return self._servo_to(q, cmd_t)
 
     @rpc(8, 9)
     def ServoCart(self, mode: Any, pose: Any, pos_gain: Any, *rest: Any) -> int:
@@ -561,8 +658,7 @@ class Fr5Controller:
         q = self.kin.ik(target, self._cmd_end, self._tool_T_flange)
         if q is None:
             return ERR_UNREACHABLE
-        self._servo_to(q, cmd_t)
-        return OK
+        return self._servo_to(q, cmd_t, target)
 
     # ------------------------------------------------------------------ RPC: MoveJ
     @rpc(11)
@@ -591,7 +687,7 @@ class Fr5Controller:
         if not self._in_limits(q):
             self._latch(SOFT_LIMIT_MAIN, SOFT_LIMIT_SUB)
             return ERR_SERVOJ_LIMIT
-        speed = MAX_JOINT_SPEED_DEG_S * vel / 100.0 * ovl / 100.0
+        speed = MOVEJ_FULL_SPEED_DEG_S * vel / 100.0 * ovl / 100.0
         dist = float(np.max(np.abs(q - self._target)))
         dur_s = max(1.875 * dist / speed, 0.01)  # quintic peak speed = 1.875 × mean
         self._start_segment(q, dur_s, smooth=True)

@@ -227,7 +227,11 @@ def test_servo_cart_modes_0_and_1(rpc):
                                [10.0, -5.0, 0.0], atol=0.01)
     target = [float(v) for v in start]
     target[2] -= 15.0
-    assert servo_cart(rpc, 0, target, cmd_t=0.016) == 0
+    here = np.array(rpc.GetActualTCPPose(0)[1:4])
+    for k in range(1, 31):                 # absolute targets along the line, 0.5 mm apart
+        xyz = here + (np.array(target[:3]) - here) * k / 30
+        assert servo_cart(rpc, 0, [*(float(v) for v in xyz), *target[3:]]) == 0
+        time.sleep(0.008)
     time.sleep(0.05)
     assert wait_for(lambda: rpc.GetRobotMotionDone() == [0, 1])
     np.testing.assert_allclose(rpc.GetActualTCPPose(0)[1:4], target[:3], atol=0.01)
@@ -482,10 +486,10 @@ def test_external_clock_tick(emu):
     with ext:
         with xmlrpc.client.ServerProxy(f'http://127.0.0.1:{ext.rpc_port}') as p:
             p.ServoMoveStart()
-            assert servo_cart(p, 1, [0.0, 0.0, 3.0, 0.0, 0.0, 0.0]) == 0
+            assert servo_cart(p, 1, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], cmd_t=0.016) == 0
             z0 = p.GetActualTCPPose(0)[3]
             time.sleep(0.05)
             assert p.GetActualTCPPose(0)[3] == z0  # nobody ticks: nothing moves
             for k in range(100):
                 ext.tick(k * 1_000_000, 0.001)
-            assert p.GetActualTCPPose(0)[3] == pytest.approx(z0 + 3.0, abs=1e-3)
+            assert p.GetActualTCPPose(0)[3] == pytest.approx(z0 + 1.0, abs=1e-3)
