@@ -1306,7 +1306,11 @@ def _params() -> Target:
 
     return Target('params', lambda w: w, generate, from_bytes, run,
                   (('rus_common/rus_common/schema.py', 'validate'),
-                   ('rus_common/rus_common/schema.py', 'from_params_file')), max_len=4096)
+                   ('rus_common/rus_common/schema.py', 'from_params_file'),
+                   ('rus_common/rus_common/params_file.py', 'read_text'),
+                   ('rus_common/rus_common/params_file.py', 'load'),
+                   ('rus_common/rus_common/params_file.py', '_yaml_error'),
+                   ('rus_common/rus_common/params_file.py', 'parameter_at')), max_len=4096)
 
 
 def _config_error_kind(msg: str) -> str:
