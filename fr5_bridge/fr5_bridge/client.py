@@ -5,7 +5,8 @@
   are typed (:mod:`fr5_bridge.errors`, base :class:`~fr5_bridge.errors.ControllerRpcError`):
   :class:`RpcTimeout`, :class:`RpcFault` (XML-RPC faults such as -506 unknown method, -502 bad
   arguments), :class:`RpcCallError` (a non-zero return code), :class:`RpcLinkError` (also a
-  reply that does not parse, a fault without an int code, or one over ``MAX_REPLY_BYTES``).
+  reply that does not parse, a fault without an int code, or one over ``MAX_REPLY_BYTES``; a
+  port that answers with something other than HTTP, whose first bytes the error shows).
   Nothing else comes out of a reply, whatever its bytes (``benchmarks/fuzz.py --target
   xmlrpc``).
 - :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with the shared
@@ -27,7 +28,7 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 from fr5_bridge.errors import RpcCallError, RpcFault, RpcLinkError, RpcTimeout
-from fr5_bridge.protocol import RobotState, StateFrameParser
+from fr5_bridge.protocol import RPC_PORT, RobotState, StateFrameParser
 from rus_common.link import LinkMonitor
 
 __all__ = ['LinkEvent', 'RpcCallError', 'RpcClient', 'RpcFault', 'RpcLinkError', 'RpcTimeout',
@@ -38,6 +39,41 @@ _log = logging.getLogger(__name__)
 # The controller's replies are a few hundred bytes (the largest, a getter of a few dozen
 # values, well under 10 kB); more is not a reply to read into memory.
 MAX_REPLY_BYTES = 1 << 20
+SEEN_BYTES = 24           # of a port's unexpected output, this much is shown in a log line
+MAX_ERROR_CHARS = 240     # an error's own text beyond this is cut
+
+
+def shown(data: bytes) -> str:
+    """The start of unexpected bytes for a log line: escaped, at most :data:`SEEN_BYTES`."""
+    return repr(bytes(data[:SEEN_BYTES])) + ('...' if len(data) > SEEN_BYTES else '')
+
+
+def _bounded(text: str) -> str:
+    """An exception's text for a log line: printable, at most :data:`MAX_ERROR_CHARS`."""
+    if not text.isprintable():
+        text = ascii(text)[1:-1]
+    return text if len(text) <= MAX_ERROR_CHARS else text[:MAX_ERROR_CHARS] + '...'
+
+
+class NotHttpReply(http.client.HTTPException):
+    """The port answered, but not with HTTP: ``head`` is what its reply began with."""
+
+    def __init__(self, head: bytes) -> None:
+        self.head = head
+        super().__init__(f'the reply is not HTTP: it began {shown(head)}')
+
+
+class _Response(http.client.HTTPResponse):
+    """Looks at the first bytes before reading a status line: a port that streams something
+    else (the state push's binary frames, another service's banner) is told at once, with what
+    it sent, not after 64 kB of a 'status line' (or a reset when it closes on our request)."""
+
+    def begin(self) -> None:
+        if self.headers is None:
+            head = self.fp.peek(SEEN_BYTES)[:SEEN_BYTES]
+            if head and not (head.startswith(b'HTTP/') or b'HTTP/'.startswith(head)):
+                raise NotHttpReply(head)
+        super().begin()
 
 
 def _refuse_doctype(*args: Any) -> None:
@@ -61,6 +97,7 @@ class _TimeoutTransport(xmlrpc.client.Transport):
     def make_connection(self, host: Any) -> http.client.HTTPConnection:
         conn = super().make_connection(host)
         conn.timeout = self.timeout_s
+        conn.response_class = _Response
         if conn.sock is None:
             conn.connect()
             conn.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -151,11 +188,16 @@ class RpcClient:
                 self.timeouts += 1
                 self._transport.close()
                 raise RpcTimeout(method, self.timeout_s) from None
+            except NotHttpReply as exc:
+                self.failures += 1
+                self._transport.close()
+                raise RpcLinkError(method, f'{exc}: is port {self.port} the controller XML-RPC '
+                                   f'port (rpc_port, normally {RPC_PORT})?') from None
             except (OSError, http.client.HTTPException, xmlrpc.client.ProtocolError,
                     xmlrpc.client.ResponseError) as exc:
                 self.failures += 1
                 self._transport.close()
-                raise RpcLinkError(method, f'{type(exc).__name__}: {exc}',
+                raise RpcLinkError(method, _bounded(f'{type(exc).__name__}: {exc}'),
                                    refused=isinstance(exc, ConnectionRefusedError)) from None
             self.last_call_s = time.perf_counter() - t0
             return result

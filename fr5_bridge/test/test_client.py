@@ -76,3 +76,16 @@ def test_bad_parameter_exits_2_naming_it() -> None:
                           text=True, timeout=30)
     assert proc.returncode == 2
     assert "parameter 'backend'" in proc.stderr + proc.stdout
+
+
+def test_a_reply_that_is_not_http_is_a_short_link_error(talker) -> None:
+    """The wrong port (the state push's, binary frames): the error shows the start of what came
+    back, escaped, not kilobytes of it."""
+    from fr5_bridge.protocol import RobotState, encode_frame
+
+    frames = talker(encode_frame(RobotState()), repeat=20, gap_s=0.02)
+    with pytest.raises(RpcLinkError) as err:
+        RpcClient('127.0.0.1', frames.port, 1.0).call('GetControllerIP')
+    text = str(err.value)
+    assert len(text) < 300 and text.isprintable(), text
+    assert "b'ZZ" in text and str(frames.port) in text and '20003' in text, text
