@@ -11,7 +11,8 @@
   xmlrpc``).
 - :class:`StateLink`: a receive-only reader thread on port 20004 that reconnects with the shared
   link monitor's exponential back-off (:mod:`rus_common.link`) and hands every valid frame to a
-  callback with its host monotonic receive time.
+  callback with its host monotonic receive time. A loss and a failure that repeats are
+  warnings, throttled (:class:`~fr5_bridge.report.FailureLog`); the recovery is INFO.
 
 No ROS here; the node composes these with the pure cores.
 """
@@ -28,7 +29,8 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 from fr5_bridge.errors import RpcCallError, RpcFault, RpcLinkError, RpcTimeout
-from fr5_bridge.protocol import RPC_PORT, RobotState, StateFrameParser
+from fr5_bridge.protocol import RPC_PORT, STATE_PORT, RobotState, StateFrameParser
+from fr5_bridge.report import ERROR, INFO, REMINDER_S, FailureLog, Log, LogLine, StdLog
 from rus_common.link import LinkMonitor
 
 __all__ = ['LinkEvent', 'RpcCallError', 'RpcClient', 'RpcFault', 'RpcLinkError', 'RpcTimeout',
@@ -249,31 +251,44 @@ class StateLink:
     connection, EOF, error or ``stall_reconnect_s`` without a valid frame closes the socket; the
     retries and their back-off (``backoff_min_s`` doubling to ``backoff_max_s``, back to the
     minimum once a connection has delivered a valid frame) are the shared
-    :class:`rus_common.link.LinkMonitor`'s. ``on_event(text)`` gets a log line per change,
-    ``on_link(LinkEvent)`` every session start and end and every failed connect. Exceptions
-    raised by the callbacks are counted and logged, never allowed to end the thread.
+    :class:`rus_common.link.LinkMonitor`'s. ``on_link(LinkEvent)`` gets every session start and
+    end and every failed connect. Exceptions raised by the callbacks are counted and logged
+    (ERROR), never allowed to end the thread.
+
+    The log (``log``: info/warn/error, an rclpy logger; default this module's logger): the
+    first connect and the first frame at INFO; a link that streamed and ended (a stall, EOF,
+    an error) at WARN; connects that fail and connections that bring no valid frame (a wrong
+    port that is open: what it sent is shown) at WARN, throttled by a
+    :class:`~fr5_bridge.report.FailureLog`: one line per change, then a reminder every
+    ``reminder_s`` with the time and the attempts so far; the recovery at INFO with the outage.
     """
 
     def __init__(self, host: str, port: int,
                  on_state: Callable[[RobotState, int], None], *,
                  connect_timeout_s: float = 0.5, stall_reconnect_s: float = 1.0,
                  backoff_min_s: float = 0.1, backoff_max_s: float = 2.0,
-                 on_event: Callable[[str], None] | None = None,
+                 log: Log | None = None, reminder_s: float = REMINDER_S,
                  on_link: Callable[[LinkEvent], None] | None = None,
                  recv_bytes: int = 65536) -> None:
         self.host, self.port = host, port
         self._on_state = on_state
-        self._on_event = on_event or (lambda text: _log.info(text))
+        self.log = log or StdLog(_log)
         self._on_link = on_link or (lambda event: None)
         self.connect_timeout_s = connect_timeout_s
         self.stall_reconnect_s = stall_reconnect_s
         self.monitor = LinkMonitor(stall_reconnect_s, backoff_min_s, backoff_max_s)
+        self._what = f'state link {host}:{port}'
+        self.failures = FailureLog(self._what, reminder_s)
         self._recv_bytes = recv_bytes
         self.parser = StateFrameParser()
         self.bytes_received = 0
         self.callback_errors = 0
         self.last_state: RobotState | None = None
         self.last_recv_ns: int | None = None      # monotonic receive time of the newest valid frame
+        self._session_bytes = 0                    # of the connection being read
+        self._session_frames = 0
+        self._session_head = b''
+        self._session_bad = 0                      # bad frames before it began
         self._stop = threading.Event()
         self._sock: socket.socket | None = None
         self._sock_lock = threading.Lock()
@@ -333,16 +348,44 @@ class StateLink:
         except Exception as exc:  # contain callback bugs: the link must keep reading
             self.callback_errors += 1
             if self.callback_errors == 1 or self.callback_errors % 1000 == 0:
-                text = (f'state callback raised {type(exc).__name__}: {exc} '
-                        f'({self.callback_errors} so far)')
-                try:
-                    self._on_event(text)
-                except Exception:
-                    _log.error(text)
+                self._say(LogLine(ERROR, f'{self._what}: callback raised '
+                                  f'{type(exc).__name__}: {exc} ({self.callback_errors} so far)'))
 
-    def _log(self, line: str | None) -> None:
-        if line:
-            self._callback(self._on_event, f'state link {self.host}:{self.port}: {line}')
+    def _say(self, line: LogLine | None) -> None:
+        if line is None:
+            return
+        try:
+            getattr(self.log, line.level)(line.text)
+        except Exception:  # a logger that fails (shutting down) must not end the thread
+            _log.error(line.text)
+
+    def _connect_failed(self, exc: OSError) -> str:
+        retry = f'retrying every <= {self.monitor.backoff.max_ns * 1e-9:g} s'
+        if isinstance(exc, ConnectionRefusedError):
+            return (f'connect refused ({exc}): nothing listens there; the controller software '
+                    f'is not up, or state_port is wrong (the state push is on {STATE_PORT}); '
+                    f'{retry}')
+        if isinstance(exc, TimeoutError):
+            return (f'connect timed out after {self.connect_timeout_s:g} s: is the arm powered '
+                    f'and on this network? {retry}')
+        return f'connect failed ({_bounded(str(exc))}); {retry}'
+
+    def _ended(self, t_ns: int, end: str, why: str) -> LogLine | None:
+        """The log line for a connection that ended at ``t_ns`` (its ``end``, ``why``)."""
+        if self._session_frames:
+            return self.failures.failed(t_ns, 'lost', f'link lost: {why}; reconnecting',
+                                        attempt=False)
+        n = self._session_bytes
+        bad = self.parser.counters.bad_frames - self._session_bad
+        seen = 'nothing received' if n == 0 else (
+            f'{n} bytes received, beginning {shown(self._session_head)}'
+            + (f', {bad} bad frames' if bad else ''))
+        ended = {'closed': 'the peer closed the connection',
+                 'stall': f'no data for {self.stall_reconnect_s:g} s',
+                 'no_frame': f'in {self.stall_reconnect_s:g} s of data'}.get(end, why)
+        return self.failures.failed(
+            t_ns, 'no_frames', f'connected, but no valid state frame ({ended}; {seen}): is port '
+            f'{self.port} the controller state push (state_port, normally {STATE_PORT})?')
 
     def _run(self) -> None:
         mon = self.monitor
@@ -356,10 +399,8 @@ class StateLink:
                                                 timeout=self.connect_timeout_s)
             except OSError as exc:
                 mon.open_failed(now, str(exc))
-                n = mon.failures_in_row
-                if n == 1 or n % 20 == 0:
-                    self._log(f'connect failed ({exc}, {n} in a row); retrying every '
-                              f'<= {mon.backoff.max_ns * 1e-9:g} s')
+                self._say(self.failures.failed(
+                    now, ('connect', type(exc).__name__, exc.errno), self._connect_failed(exc)))
                 self._callback(self._on_link, LinkEvent(
                     now, False, isinstance(exc, ConnectionRefusedError)))
                 continue
@@ -368,43 +409,57 @@ class StateLink:
                     sock.close()
                     return
                 self._sock = sock
-            why = self._serve(sock)
+            end, why = self._serve(sock)
             self._close_socket()
             t_ns = time.monotonic_ns()
+            mon.lost(t_ns, why)
             if not self._stop.is_set():
-                self._log(mon.lost(t_ns, why))
+                self._say(self._ended(t_ns, end, why))
                 self._callback(self._on_link, LinkEvent(t_ns, False))
-            else:
-                mon.lost(t_ns, why)
 
-    def _serve(self, sock: socket.socket) -> str:
-        """Read one connection until it ends; returns why it ended."""
+    def _serve(self, sock: socket.socket) -> tuple[str, str]:
+        """Read one connection until it ends; returns how it ended (closed, stall, no_frame,
+        error, stopped) and why, in words."""
         try:
             sock.shutdown(socket.SHUT_WR)
         except OSError:
             pass
         sock.settimeout(self.stall_reconnect_s)
         self.parser.reset()
+        self._session_bytes = self._session_frames = 0
+        self._session_head = b''
+        self._session_bad = self.parser.counters.bad_frames
         mon = self.monitor
         t_ns = time.monotonic_ns()
-        self._log(mon.opened(t_ns))
+        mon.opened(t_ns)
+        if not self.failures.failing:
+            self._say(LogLine(INFO, f'{self._what}: connected, waiting for state frames'))
         self._callback(self._on_link, LinkEvent(t_ns, True))
         while not self._stop.is_set():
             try:
                 data = sock.recv(self._recv_bytes)
             except TimeoutError:
-                return f'no data for {self.stall_reconnect_s:g} s; reconnecting'
+                return 'stall', f'no data for {self.stall_reconnect_s:g} s'
             except OSError as exc:
-                return f'receive failed ({exc}); reconnecting'
+                return 'error', f'receive failed ({_bounded(str(exc))})'
             t_recv_ns = time.monotonic_ns()
             if not data:
-                return 'closed by the controller; reconnecting'
+                return 'closed', 'closed by the controller'
             self.bytes_received += len(data)
+            if len(self._session_head) < SEEN_BYTES:
+                self._session_head += data[:SEEN_BYTES - len(self._session_head)]
+            self._session_bytes += len(data)
             for state in self.parser.feed(data):
                 self.last_state = state
                 self.last_recv_ns = t_recv_ns
-                self._log(mon.data(t_recv_ns))
+                self._session_frames += 1
+                line = mon.data(t_recv_ns)
+                if self._session_frames == 1:
+                    outage = self.failures.recovered(t_recv_ns)
+                    if line or outage:
+                        self._say(LogLine(INFO, f'{self._what}: {line or "streaming"}'
+                                          + (f' ({outage})' if outage else '')))
                 self._callback(self._on_state, state, t_recv_ns)
             if mon.timed_out(t_recv_ns):
-                return f'no valid frame for {self.stall_reconnect_s:g} s; reconnecting'
-        return 'stopped'
+                return 'no_frame', f'no valid frame for {self.stall_reconnect_s:g} s'
+        return 'stopped', 'stopped'

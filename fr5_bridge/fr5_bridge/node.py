@@ -86,8 +86,8 @@ class Fr5BridgeNode(Node):
         self.create_service(Trigger, 'fr5/stop', self._srv_stop)
         self.create_timer(1.0 / p.status_rate_hz, self._on_status_timer)
 
-        self.link = StateLink(self.host, p.state_port, self._on_state,
-                              on_event=lambda text: self._log.info(text),
+        # Link loss and a failing connect are warnings, throttled by the link itself.
+        self.link = StateLink(self.host, p.state_port, self._on_state, log=self._log,
                               on_link=self.runner.on_link)
         self._log.info(
             f'FR5 bridge, backend {p.backend}: {self.host} rpc {p.rpc_port} state '

@@ -7,6 +7,12 @@ requests, asks the session what to do and does it: the activation sequence, Serv
 ServoCart, the stop calls. So every call that moves or stops the arm is issued from one thread,
 in one order. The other threads feed the session through :meth:`on_state`, :meth:`on_link` and
 :meth:`on_command`. The node (``node.py``) adds only ROS: topics, services, status messages.
+
+An activation (or start-up tare) that keeps failing is logged by a
+:class:`~fr5_bridge.report.FailureLog`: once per change of the failure, then a reminder every
+``reminder_s`` with the time and the attempts; at WARN when the channel is in doubt (no reply,
+refused, not XML-RPC: the controller may come up), at ERROR when the controller answered with a
+fault or an error code (reachable, and refusing). The success after it is INFO with the outage.
 """
 
 from __future__ import annotations
@@ -15,11 +21,11 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Sequence
-from typing import Protocol
 
 from fr5_bridge.client import LinkEvent
-from fr5_bridge.errors import ControllerRpcError
+from fr5_bridge.errors import ControllerRpcError, link_in_doubt
 from fr5_bridge.protocol import RobotState
+from fr5_bridge.report import ERROR, REMINDER_S, WARN, FailureLog, Log, emit
 from fr5_bridge.session import (
     STOP_CALLS,
     BridgeSession,
@@ -35,13 +41,14 @@ from fr5_bridge.session import (
 
 Result = tuple[bool, str]
 
+__all__ = ['Log', 'Result', 'SessionRunner']
 
-class Log(Protocol):
-    def info(self, text: str) -> None: ...
 
-    def warn(self, text: str) -> None: ...
-
-    def error(self, text: str) -> None: ...
+def _failure_kind(exc: ControllerRpcError) -> tuple:
+    """What makes two failures the same one for the log: the call and the kind of failure, not
+    the text (a reply's bytes, a delay)."""
+    return (exc.method, type(exc).__name__, getattr(exc, 'code', None),
+            getattr(exc, 'refused', None))
 
 
 class SessionRunner:
@@ -53,7 +60,8 @@ class SessionRunner:
     def __init__(self, session: BridgeSession, rpc: CommandPort, cmd_period_s: float, log: Log,
                  *, on_change: Callable[[], None] = lambda: None,
                  clock_ns: Callable[[], int] = time.monotonic_ns,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+                 sleep: Callable[[float], None] = time.sleep,
+                 reminder_s: float = REMINDER_S) -> None:
         self.session = session
         self.rpc = rpc
         self.cmd_period_s = cmd_period_s
@@ -71,6 +79,8 @@ class SessionRunner:
                                                # memory stays flat over a long run)
         self._requests: queue.Queue = queue.Queue()
         self._last_logged: dict[str, int] = {}
+        self.activation_log = FailureLog('activation', reminder_s)
+        self.tare_log = FailureLog('start-up tare', reminder_s)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name='fr5_servo', daemon=True)
 
@@ -204,11 +214,11 @@ class SessionRunner:
             got = self._run(activation_calls(s.cfg, tare))
         except ControllerRpcError as exc:
             self.rpc_errors += 1
+            now = self.clock_ns()
             with self.lock:
-                text, new, alarm = s.activation_failed(self.clock_ns(), exc)
+                text, _new, alarm = s.activation_failed(now, exc)
             self._alarm(alarm)
-            if new:
-                self.log.error(text)
+            self._failed(self.activation_log, now, exc)
             self.on_change()
             return False, text
         version = got.get('GetSoftwareVersion')
@@ -216,12 +226,15 @@ class SessionRunner:
             ip = got.get('GetControllerIP') or ['?']
             self.log.info(f'controller {ip[0]}: software {version}')
             self.software_version = version
+        now = self.clock_ns()
         with self.lock:
-            s.activation_done(self.clock_ns(), tared=tare)
+            s.activation_done(now, tared=tare)
+        outage = self.activation_log.recovered(now)
         if tare:
             self.log.info('F/T tared in the working pose (tare_at_start)')
-        self.log.info(f'activated: tool {s.cfg.tool_id} = {list(s.cfg.tool_coord)}, F/T in the '
-                      f'tool frame, state every {s.cfg.state_period_ms} ms')
+        self.log.info(f'activated{" " + outage if outage else ""}: tool {s.cfg.tool_id} = '
+                      f'{list(s.cfg.tool_coord)}, F/T in the tool frame, state every '
+                      f'{s.cfg.state_period_ms} ms')
         self.on_change()
         return True, 'activated'
 
@@ -231,16 +244,19 @@ class SessionRunner:
             self._run(tare_calls(s.cfg))
         except ControllerRpcError as exc:
             self.rpc_errors += 1
+            now = self.clock_ns()
             with self.lock:
-                text, new, alarm = s.startup_tare_failed(self.clock_ns(), exc)
+                _text, _new, alarm = s.startup_tare_failed(now, exc)
             self._alarm(alarm)
-            if new:
-                self.log.error(f'start-up tare: {text}')
+            self._failed(self.tare_log, now, exc)
             self.on_change()
             return
+        now = self.clock_ns()
         with self.lock:
-            s.startup_tare_done(self.clock_ns())
-        self.log.info('F/T tared in the working pose (tare_at_start)')
+            s.startup_tare_done(now)
+        outage = self.tare_log.recovered(now)
+        self.log.info('F/T tared in the working pose (tare_at_start)'
+                      + (f', {outage}' if outage else ''))
         self.on_change()
 
     def _run(self, calls: Sequence[Call]) -> dict:
@@ -312,6 +328,15 @@ class SessionRunner:
         return True, 'F/T sensor tared'
 
     # ------------------------------------------------------------------ logging
+    def _failed(self, failures: FailureLog, t_ns: int, exc: ControllerRpcError) -> None:
+        """An activation or start-up tare failed: the throttled line, WARN while the channel
+        is in doubt, ERROR when the controller answered and refused."""
+        level = WARN if link_in_doubt(exc) else ERROR
+        retry = self.session.cfg.activation_backoff_max_s
+        emit(self.log, failures.failed(t_ns, _failure_kind(exc),
+                                       f'failed at {exc}; retrying every <= {retry:g} s',
+                                       level=level))
+
     def _alarm(self, text: str) -> None:
         if text:
             self.alarms.append(text)

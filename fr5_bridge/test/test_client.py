@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import time
@@ -76,6 +77,92 @@ def test_bad_parameter_exits_2_naming_it() -> None:
                           text=True, timeout=30)
     assert proc.returncode == 2
     assert "parameter 'backend'" in proc.stderr + proc.stdout
+
+
+# ================================================================== the state link's log
+class Lines:
+    """A log (info/warn/error) that keeps ``(level, text)``."""
+
+    def __init__(self) -> None:
+        self.lines: list[tuple[str, str]] = []
+
+    def info(self, text: str) -> None:
+        self.lines.append(('info', text))
+
+    def warn(self, text: str) -> None:
+        self.lines.append(('warn', text))
+
+    def error(self, text: str) -> None:
+        self.lines.append(('error', text))
+
+
+def _wait(cond, timeout_s: float) -> bool:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not cond():
+        time.sleep(0.01)
+    return cond()
+
+
+def test_state_link_refused_is_one_warning_then_reminders_with_time_and_attempts() -> None:
+    from fr5_bridge.client import StateLink
+
+    log = Lines()
+    link = StateLink('127.0.0.1', 1, lambda s, t: None, backoff_min_s=0.01, backoff_max_s=0.02,
+                     log=log, reminder_s=0.3)
+    link.start()
+    try:
+        assert _wait(lambda: link.connect_failures >= 40 and len(log.lines) >= 2, 10.0)
+    finally:
+        link.stop()
+    assert {level for level, _ in log.lines} == {'warn'}, log.lines
+    assert 'refused' in log.lines[0][1] and '127.0.0.1:1' in log.lines[0][1]
+    assert len(log.lines) < link.connect_failures / 4, (len(log.lines), link.connect_failures)
+    assert re.search(r'still failing after [\d.]+ s, \d+ attempts', log.lines[1][1]), log.lines
+
+
+def test_state_link_loss_is_a_warning_and_its_recovery_info(emu) -> None:
+    from fr5_bridge.client import StateLink
+
+    log = Lines()
+    link = StateLink('127.0.0.1', emu.state_port, lambda s, t: None, stall_reconnect_s=0.2,
+                     log=log)
+    link.start()
+    try:
+        assert _wait(lambda: link.last_state is not None, 5.0)
+        emu.inject.stall_state()
+        assert _wait(lambda: link.disconnects >= 1, 5.0)
+        emu.inject.resume_state()
+        assert _wait(lambda: link.monitor.reconnects >= 1, 5.0)
+    finally:
+        link.stop()
+    warns = [text for level, text in log.lines if level == 'warn']
+    assert warns and 'lost' in warns[0] and '0.2 s' in warns[0], log.lines
+    assert log.lines[-1][0] == 'info' and 'reconnected' in log.lines[-1][1], log.lines
+    assert not [line for line in log.lines if line[0] == 'error'], log.lines
+
+
+@pytest.mark.parametrize(('payload', 'repeat', 'seen'), [
+    (b'', 1, 'nothing'),                                   # accepts, closes at once
+    (b'SSH-2.0-OpenSSH_9.6\r\n', 1, 'SSH-2.0'),             # a banner, then closes
+    (b'HTTP/1.1 400 Bad Request\r\n\r\n' * 4, 200, 'HTTP/1.1 400'),   # keeps talking
+])
+def test_state_link_on_a_port_of_another_protocol_warns_once_with_what_it_sent(
+        talker, payload: bytes, repeat: int, seen: str) -> None:
+    from fr5_bridge.client import StateLink
+
+    other = talker(payload, repeat=repeat, gap_s=0.01)
+    log = Lines()
+    link = StateLink('127.0.0.1', other.port, lambda s, t: None, stall_reconnect_s=0.3,
+                     backoff_min_s=0.01, backoff_max_s=0.05, log=log)
+    link.start()
+    try:
+        assert _wait(lambda: link.connects >= 5, 10.0)
+    finally:
+        link.stop()
+    warns = [text for level, text in log.lines if level == 'warn']
+    assert len(warns) == 1 and seen in warns[0], log.lines
+    assert 'state_port' in warns[0] and 'no valid state frame' in warns[0], warns
+    assert len(log.lines) <= 2, log.lines               # + the first connect, at INFO
 
 
 def test_a_reply_that_is_not_http_is_a_short_link_error(talker) -> None:

@@ -91,6 +91,80 @@ def test_state_stamps_only_increase_even_for_frames_of_one_receive(in_process, s
         assert 0 <= now - stamps[-1] < 10 ** 9             # on the node clock
 
 
+# ================================================================== link loss is a warning
+def _levels(lines: list[tuple[str, str]]) -> set[str]:
+    return {level for level, _ in lines}
+
+
+def test_a_refused_controller_is_a_throttled_warning(in_process, spin, node_log) -> None:
+    """Nothing listens on either port (a wrong port, or the controller software not up): the
+    state link and the activation each say so once, as a warning (not INFO, not an ERROR: the
+    arm may come up later), not once per retry."""
+    node, _, ex = in_process(lambda: Fr5BridgeNode(parameter_overrides=NOWHERE))
+    assert spin(ex, lambda: node.link.connect_failures >= 4 and node.runner.rpc_errors >= 3,
+                10.0)
+    state, rpc = node_log.having('state link'), node_log.having('activation')
+    assert state and _levels(state) == {'warn'}, state
+    assert 'refused' in state[0][1]
+    assert rpc and _levels(rpc) == {'warn'}, rpc
+    assert len(state) == 1 and len(rpc) == 1, (state, rpc)
+
+
+def test_a_state_port_speaking_another_protocol_is_a_warning_saying_what_it_sent(
+        in_process, spin, node_log, talker) -> None:
+    """The wrong-port loop: state_port is open but is not the state push (it sends a banner and
+    closes). Each attempt connects and ends without a frame; that is one warning naming what
+    arrived, not an INFO connect/disconnect pair per attempt."""
+    other = talker(b'SSH-2.0-OpenSSH_9.6\r\n')
+    node, _, ex = in_process(lambda: Fr5BridgeNode(parameter_overrides=[
+        Parameter('rpc_port', value=1), Parameter('state_port', value=other.port)]))
+    assert spin(ex, lambda: node.link.connects >= 4, 10.0)
+    state = node_log.having('state link')
+    warnings = [text for level, text in state if level == 'warn']
+    assert warnings and 'SSH-2.0' in warnings[0], state
+    assert str(other.port) in warnings[0]
+    assert len(state) <= 2, state                   # the first connect (INFO), one warning
+
+
+def test_an_rpc_port_speaking_another_protocol_is_a_bounded_warning(
+        in_process, spin, node_log, talker) -> None:
+    """rpc_port set to the state push's port: the reply is binary frames, not HTTP. The
+    activation fails as a warning that shows the start of what came back, not kilobytes of it,
+    and not as an ERROR."""
+    from fr5_bridge.protocol import RobotState, encode_frame
+
+    frames = talker(encode_frame(RobotState()), repeat=20, gap_s=0.02)
+    node, _, ex = in_process(lambda: Fr5BridgeNode(parameter_overrides=[
+        Parameter('rpc_port', value=frames.port), Parameter('state_port', value=1)]))
+    assert spin(ex, lambda: node.runner.rpc_errors >= 2, 10.0)
+    rpc = node_log.having('activation')
+    assert rpc and _levels(rpc) == {'warn'}, [(lv, t[:200]) for lv, t in rpc]
+    text = rpc[0][1]
+    assert len(text) < 500, f'{len(text)} characters'
+    assert 'ZZ' in text and str(frames.port) in text, text
+
+
+def test_an_unreachable_address_keeps_retrying_as_a_warning(monkeypatch, in_process, spin,
+                                                           node_log) -> None:
+    """A valid address where nothing answers yet (the arm powered later): start-up goes on and
+    retries; the log says so at WARN. 192.0.2.10 is TEST-NET-1; the connects are faked (they
+    time out), so no packet leaves this machine."""
+    import socket
+
+    def no_answer(self, address):
+        raise TimeoutError('timed out')
+
+    monkeypatch.setattr(socket.socket, 'connect', no_answer)
+    node, _, ex = in_process(lambda: Fr5BridgeNode(parameter_overrides=[
+        Parameter('backend', value='fr5'), Parameter('host', value='192.0.2.10')]))
+    assert spin(ex, lambda: node.link.connect_failures >= 3 and node.runner.rpc_errors >= 2,
+                10.0)
+    lines = node_log.having('192.0.2.10') + node_log.having('activation')
+    assert lines and _levels(lines) <= {'info', 'warn'}, lines
+    assert any(level == 'warn' and 'state link' in text for level, text in lines), lines
+    assert any(level == 'warn' and 'activation' in text for level, text in lines), lines
+
+
 # ================================================================== the controller address
 BAD_HOSTS = ['192.168.58.999', 'fr5 arm', ' 192.168.58.2', '0.0.0.0', 'http://192.168.58.2',
              '192.168.58.2:20003']

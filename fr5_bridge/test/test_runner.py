@@ -105,3 +105,55 @@ def test_stop_failures_are_logged_once_a_second() -> None:
     clock[0] += 1_000 * MS
     r._send_stop()
     assert sum(1 for level, text in log.lines if 'ServoMoveEnd' in text) == 2
+
+
+def _activation_lines(log) -> list[tuple[str, str]]:
+    return [(level, text) for level, text in log.lines if 'activation' in text]
+
+
+def test_a_refused_activation_is_a_warning_with_a_reminder_then_recovery_is_info() -> None:
+    """A wrong rpc_port (or the controller software not up): the activation is retried with
+    back-off; the log gets one warning, then a reminder about every REMINDER_S that says for how
+    long and how many attempts, and one INFO line when it succeeds."""
+    import re
+
+    r, port, log, clock = _runner()
+    r.on_link(LinkEvent(0, True))
+    port.fail['GetControllerIP'] = RpcLinkError('GetControllerIP', 'ConnectionRefusedError: '
+                                                '[Errno 111] Connection refused', refused=True)
+    for _ in range(int(75_000 / 8)):                       # 75 s of servo periods
+        _period(r, clock)
+    attempts = port.calls.count('GetControllerIP')
+    lines = _activation_lines(log)
+    assert attempts > 30 and not r.session.activated
+    assert {level for level, _ in lines} == {'warn'}, lines
+    assert 2 <= len(lines) <= 4, lines                     # the first, reminders at ~30, 60 s
+    reminder = lines[1][1]
+    m = re.search(r'(\d+) s\b.*?(\d+) attempts', reminder)
+    assert m, reminder
+    assert 25 <= int(m.group(1)) <= 35 and 10 <= int(m.group(2)) <= attempts, reminder
+    assert 'refused' in reminder
+    del port.fail['GetControllerIP']
+    for _ in range(300):
+        _period(r, clock)
+    assert r.session.activated
+    up = [text for level, text in log.lines if level == 'info' and text.startswith('activated')]
+    assert up and re.search(r'after \d+ s.*\d+ failed attempts', up[0]), up
+
+
+def test_an_activation_the_controller_refuses_is_an_error_once_per_change() -> None:
+    """The controller answers, with an error code: the robot is reachable but unusable, an
+    ERROR; repeated, it is not logged again until it changes."""
+    r, port, log, clock = _runner()
+    port.fail['RobotEnable'] = RpcCallError('RobotEnable', 14)
+    for _ in range(int(10_000 / 8)):
+        _period(r, clock)
+    assert port.calls.count('RobotEnable') > 3
+    lines = _activation_lines(log)
+    assert [level for level, _ in lines] == ['error'], lines
+    port.fail['RobotEnable'] = RpcTimeout('RobotEnable', 0.2)
+    for _ in range(int(5_000 / 8)):
+        _period(r, clock)
+    lines = _activation_lines(log)
+    assert [level for level, _ in lines] == ['error', 'warn'], lines
+    assert 'no reply' in lines[1][1]
