@@ -51,8 +51,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                            state_port=args.state_port, cmd_port=args.cmd_port)
     try:
         emulator.start()
-    except OSError as exc:
-        log.fatal('cannot bind on %s: %s', args.host, exc)
+    except OSError as exc:  # a BindError names the service, host and port
+        log.fatal('%s', exc)
         return 1
     log.info('ready: rpc_port=%d state_port=%d cmd_port=%d period_ms=%d', emulator.rpc_port,
              emulator.state_port, emulator.cmd_port, args.period_ms)

@@ -3,7 +3,21 @@
 Emulates the FR5 controller's network face (reference §1.2-§1.4):
 - 20003: XML-RPC over HTTP/1.1 on any path (``/RPC2`` included), keep-alive or one connection
   per call, calls serialized under ``controller.lock``; faults -506 (unknown method) and -502
-  (wrong argument count/format).
+  (wrong argument count/format). A connection gets ``rpc_idle_timeout_s`` (default
+  ``RPC_IDLE_TIMEOUT_S`` = 60 s) to deliver each complete request, the first one counted from
+  the connect, the next from the previous reply; past that the server closes it, so a client
+  that connects and sends nothing, half a request or a byte at a time frees its handler
+  thread. A call being executed (a blocking MoveJ) is never cut, and a request whose body
+  ends short of its Content-Length is never executed. Each socket operation also has that
+  timeout (a client that never reads its replies). 60 s is far longer than the gaps between
+  our clients' calls on one kept-alive connection (8 ms while the bridge servos; in
+  ``fr5_payload_identify`` one connection waits out the other's blocking MoveJ, about 3 s at
+  its default 20 %, 52 s at 1 %); a client idle for longer (the bridge while held) finds the
+  connection closed and ``xmlrpc.client`` reconnects once, transparently (an assumption: the
+  real controller's keep-alive behaviour is not documented).
+- Every port listens with a backlog of ``LISTEN_BACKLOG`` (128), so a burst of connects waits
+  in the kernel instead of being dropped (the stdlib default is 5). A port that cannot be bound
+  raises :class:`BindError`, which names the service, host and port.
 - 20004: every connected client gets one state frame per ``controller.state_period_ms``, each
   written with a single ``sendall`` (TCP_NODELAY). Each client has its own sender thread and a
   short queue (``STATE_CLIENT_QUEUE`` frames, oldest dropped), so a slow client skips frames
@@ -24,11 +38,13 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import math
 import random
 import selectors
 import socket
 import socketserver
 import struct
+import sys
 import threading
 import time
 import xmlrpc.client
@@ -41,9 +57,21 @@ from .controller import Fr5Controller, RpcError
 from .state_packet import StatePacker
 
 LOG = logging.getLogger('fr5_emulator')
+RPC_IDLE_TIMEOUT_S = 60.0
+LISTEN_BACKLOG = 128
 STATE_CLIENT_SEND_TIMEOUT_S = 2.0
 STATE_CLIENT_QUEUE = 32
 _CORRUPTIONS = ('checksum', 'truncate', 'garbage')
+
+
+class BindError(OSError):
+    """One of the emulator's ports could not be bound: names the service, host and port."""
+
+    def __init__(self, service: str, host: str, port: int, cause: OSError) -> None:
+        where = f'{host or "*"}:{port}'
+        super().__init__(cause.errno, f'{service} port {where}: cannot bind: '
+                                      f'{cause.strerror or cause}')
+        self.service, self.host, self.port = service, host, port
 
 
 class FaultInjector:
@@ -121,8 +149,16 @@ class _RpcHandler(SimpleXMLRPCRequestHandler):
     protocol_version = 'HTTP/1.1'  # keep-alive; every reply carries Content-Length
     rpc_paths = ()  # accept any path
 
+    def setup(self) -> None:
+        self.timeout = self.server.idle_timeout_s  # every socket operation (StreamRequestHandler)
+        super().setup()
+
     def log_message(self, format: str, *args: Any) -> None:
         LOG.debug('xmlrpc %s', format % args)
+
+    def handle_one_request(self) -> None:
+        self.server._waiting(self.connection)     # the idle clock runs until the whole request
+        super().handle_one_request()
 
     def do_POST(self) -> None:
         if self.server._emu.inject.rpc_down:    # cut while this connection was open: no reply
@@ -130,15 +166,36 @@ class _RpcHandler(SimpleXMLRPCRequestHandler):
             return
         super().do_POST()
 
+    def decode_request_content(self, data: bytes) -> bytes | None:
+        # The body is read (do_POST); a short one ended with the connection (a client gone, or
+        # closed as idle): never execute it, though it may parse.
+        if len(data) != int(self.headers.get('content-length', -1)):
+            self.close_connection = True
+            return None
+        self.server._executing(self.connection)
+        return super().decode_request_content(data)
+
+    def send_response(self, code: int, message: str | None = None) -> None:
+        super().send_response(code, message)
+        if code >= 500:  # e.g. the body could not be read (a timeout): the stream is unusable
+            self.close_connection = True
+
 
 class _RpcServer(socketserver.ThreadingMixIn, SimpleXMLRPCServer):
+    """Threaded XML-RPC server; ``service_actions`` (every poll of ``serve_forever``) closes
+    each connection that has waited more than ``idle_timeout_s`` for a complete request."""
+
     daemon_threads = False  # server_close() joins the handler threads
     block_on_close = True
     allow_reuse_address = True
+    request_queue_size = LISTEN_BACKLOG
 
-    def __init__(self, addr: tuple[str, int], emulator: Fr5Emulator) -> None:
+    def __init__(self, addr: tuple[str, int], emulator: Fr5Emulator,
+                 idle_timeout_s: float) -> None:
         self._emu = emulator
-        self._conns: set[socket.socket] = set()
+        self.idle_timeout_s = idle_timeout_s
+        # connection -> monotonic time since it waits for a request; None while one executes
+        self._conns: dict[socket.socket, float | None] = {}
         self._conns_lock = threading.Lock()
         super().__init__(addr, requestHandler=_RpcHandler, logRequests=False, allow_none=False,
                          encoding='utf-8')
@@ -148,13 +205,40 @@ class _RpcServer(socketserver.ThreadingMixIn, SimpleXMLRPCServer):
             self.shutdown_request(request)      # the link is cut (FaultInjector.set_rpc_link)
             return
         with self._conns_lock:
-            self._conns.add(request)
+            self._conns[request] = time.monotonic()
         super().process_request(request, client_address)
 
     def shutdown_request(self, request: Any) -> None:
         with self._conns_lock:
-            self._conns.discard(request)
+            self._conns.pop(request, None)
         super().shutdown_request(request)
+
+    def _waiting(self, conn: socket.socket) -> None:
+        with self._conns_lock:
+            if conn in self._conns:
+                self._conns[conn] = time.monotonic()
+
+    def _executing(self, conn: socket.socket) -> None:
+        with self._conns_lock:
+            if conn in self._conns:
+                self._conns[conn] = None
+
+    def service_actions(self) -> None:
+        super().service_actions()
+        now = time.monotonic()
+        with self._conns_lock:
+            idle = [c for c, since in self._conns.items()
+                    if since is not None and now - since > self.idle_timeout_s]
+            for c in idle:
+                self._conns[c] = math.inf       # closed once; its handler ends on the EOF
+        for c in idle:
+            LOG.debug('xmlrpc: closing a connection idle for more than %g s', self.idle_timeout_s)
+            with contextlib.suppress(OSError):
+                c.shutdown(socket.SHUT_RDWR)
+
+    def connection_count(self) -> int:
+        with self._conns_lock:
+            return len(self._conns)
 
     def close_connections(self) -> None:
         with self._conns_lock:
@@ -162,6 +246,14 @@ class _RpcServer(socketserver.ThreadingMixIn, SimpleXMLRPCServer):
         for c in conns:
             with contextlib.suppress(OSError):
                 c.shutdown(socket.SHUT_RDWR)
+
+    def handle_error(self, request: Any, client_address: Any) -> None:
+        # A client that vanished mid-reply, or a send that timed out, is not the emulator's
+        # failure; anything else is logged with its traceback (not printed to stderr).
+        if isinstance(sys.exc_info()[1], OSError):
+            LOG.debug('xmlrpc: connection from %s ended: %s', client_address, sys.exc_info()[1])
+        else:
+            LOG.exception('xmlrpc: error serving %s', client_address)
 
     def _dispatch(self, method: str, params: tuple) -> Any:
         ctl = self._emu.controller
@@ -232,7 +324,10 @@ class Fr5Emulator:
     def __init__(self, controller: Fr5Controller, arm: ArmBackend | None = None, *,
                  host: str = '127.0.0.1', rpc_port: int = 20003, state_port: int = 20004,
                  cmd_port: int = 8080, own_clock: bool = True, dt_s: float = 0.001,
-                 frame_size: int = 1236) -> None:
+                 frame_size: int = 1236, rpc_idle_timeout_s: float = RPC_IDLE_TIMEOUT_S) -> None:
+        if not rpc_idle_timeout_s > 0.0:
+            raise ValueError(f'rpc_idle_timeout_s must be > 0, got {rpc_idle_timeout_s}')
+        self.rpc_idle_timeout_s = float(rpc_idle_timeout_s)
         self.controller = controller
         self.arm = arm
         self.host = host
@@ -265,11 +360,14 @@ class Fr5Emulator:
             raise RuntimeError('already started')
         self._stopping.clear()
         try:
-            self._rpc = _RpcServer((self.host, self.rpc_port), self)
+            try:
+                self._rpc = _RpcServer((self.host, self.rpc_port), self, self.rpc_idle_timeout_s)
+            except OSError as exc:
+                raise BindError('XML-RPC', self.host, self.rpc_port, exc) from exc
             self.rpc_port = self._rpc.server_address[1]
-            self._state_sock = self._listen(self.state_port)
+            self._state_sock = self._listen(self.state_port, 'state push')
             self.state_port = self._state_sock.getsockname()[1]
-            self._cmd_sock = self._listen(self.cmd_port)
+            self._cmd_sock = self._listen(self.cmd_port, 'text command')
             self.cmd_port = self._cmd_sock.getsockname()[1]
         except OSError:
             self._close_listeners()
@@ -338,11 +436,15 @@ class Fr5Emulator:
         t.start()
         self._threads.append(t)
 
-    def _listen(self, port: int) -> socket.socket:
+    def _listen(self, port: int, service: str) -> socket.socket:
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        s.bind((self.host, port))
-        s.listen(8)
+        try:
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            s.bind((self.host, port))
+            s.listen(LISTEN_BACKLOG)
+        except OSError as exc:
+            s.close()
+            raise BindError(service, self.host, port, exc) from exc
         s.settimeout(0.05)
         return s
 
@@ -411,6 +513,10 @@ class Fr5Emulator:
         for c in clients:
             if c.thread.is_alive() and c.thread is not threading.current_thread():
                 c.thread.join(timeout=1.0)
+
+    def rpc_connection_count(self) -> int:
+        """Open XML-RPC connections (each holds a handler thread)."""
+        return 0 if self._rpc is None else self._rpc.connection_count()
 
     def state_client_count(self) -> int:
         with self._clients_lock:

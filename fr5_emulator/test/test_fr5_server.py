@@ -4,6 +4,7 @@ the 8080 text port, and the injected wire faults."""
 
 from __future__ import annotations
 
+import errno
 import http.client
 import socket
 import struct
@@ -493,3 +494,128 @@ def test_external_clock_tick(emu):
             for k in range(100):
                 ext.tick(k * 1_000_000, 0.001)
             assert p.GetActualTCPPose(0)[3] == pytest.approx(z0 + 1.0, abs=1e-3)
+
+
+# ---------------------------------------------------------------- XML-RPC connection hygiene
+def _xml(method: str) -> bytes:
+    return xmlrpc.client.dumps((), method).encode()
+
+
+def _closed_by_server(sock: socket.socket, timeout_s: float = 5.0) -> bool:
+    """Whether the server ends the connection (EOF or reset) within ``timeout_s``."""
+    sock.settimeout(timeout_s)
+    try:
+        while True:
+            if not sock.recv(4096):
+                return True
+    except ConnectionResetError:
+        return True
+    except TimeoutError:
+        return False
+
+
+def test_a_silent_or_half_sent_connection_is_released_after_the_idle_timeout():
+    arm = KinematicArm()
+    ctl = Fr5Controller(arm)
+    with Fr5Emulator(ctl, arm, rpc_port=0, state_port=0, cmd_port=0,
+                     rpc_idle_timeout_s=0.3) as emu:
+        time.sleep(0.1)
+        threads_before = threading.active_count()
+        addr = ('127.0.0.1', emu.rpc_port)
+        silent = socket.create_connection(addr)
+        half_headers = socket.create_connection(addr)
+        half_headers.sendall(b'POST /RPC2 HTTP/1.1\r\nHost: x\r\n')
+        half_body = socket.create_connection(addr)       # a whole call, but 10 bytes short
+        body = _xml('GetSDKVersion')
+        half_body.sendall(b'POST /RPC2 HTTP/1.1\r\nContent-Type: text/xml\r\nContent-Length: '
+                          + str(len(body) + 10).encode() + b'\r\n\r\n' + body)
+        trickle = socket.create_connection(addr)         # one byte every 0.1 s: never idle
+        stop = threading.Event()
+
+        def drip() -> None:
+            for b in b'POST /RPC2 HTTP/1.1\r\nHost: x\r\n' * 4:
+                if stop.wait(0.1):
+                    return
+                try:
+                    trickle.send(bytes([b]))
+                except OSError:
+                    return
+
+        dripper = threading.Thread(target=drip, daemon=True)
+        dripper.start()
+        socks = (silent, half_headers, half_body, trickle)
+        try:
+            assert wait_for(lambda: emu.rpc_connection_count() == 4)
+            assert threading.active_count() >= threads_before + 4     # a handler thread each
+            assert all(_closed_by_server(s) for s in socks)
+            assert wait_for(lambda: emu.rpc_connection_count() == 0, 5.0)
+            assert wait_for(lambda: threading.active_count() <= threads_before + 1, 5.0)
+            assert 'GetSDKVersion' not in [c.name for c in ctl.calls]  # never completed
+            # A keep-alive client calling more often than the timeout keeps its connection...
+            conn = http.client.HTTPConnection(*addr, timeout=2)
+            opened = []
+            for _ in range(4):
+                conn.request('POST', '/RPC2', _xml('GetRobotMotionDone'))
+                assert xmlrpc.client.loads(conn.getresponse().read())[0][0] == [0, 1]
+                opened.append(conn.sock)
+                time.sleep(0.1)
+            assert all(s is opened[0] for s in opened)         # never reopened
+            conn.close()
+            # ...and xmlrpc.client (the bridge's transport) reconnects after a longer gap.
+            with xmlrpc.client.ServerProxy(f'http://127.0.0.1:{emu.rpc_port}') as p:
+                assert p.GetRobotMotionDone() == [0, 1]
+                time.sleep(0.6)
+                assert p.GetRobotMotionDone() == [0, 1]
+        finally:
+            stop.set()
+            for s in socks:
+                s.close()
+
+
+def test_a_burst_of_64_connections_is_held_in_the_backlog_and_all_answered(emu):
+    # While the server does not accept (its loop paused, as when busy), the kernel completes
+    # the connections up to the listen backlog; once it accepts again, each is answered.
+    emu._rpc.shutdown()
+    socks = []
+    try:
+        for _ in range(64):
+            socks.append(socket.create_connection(('127.0.0.1', emu.rpc_port), timeout=2.0))
+        body = _xml('GetRobotMotionDone')
+        request = (b'POST /RPC2 HTTP/1.1\r\nContent-Type: text/xml\r\nConnection: close\r\n'
+                   b'Content-Length: ' + str(len(body)).encode() + b'\r\n\r\n' + body)
+        for s in socks:
+            s.sendall(request)
+        threading.Thread(target=emu._rpc.serve_forever, kwargs={'poll_interval': 0.05},
+                         daemon=True).start()
+        for s in socks:
+            s.settimeout(10.0)
+            reply = b''
+            while chunk := s.recv(65536):
+                reply += chunk
+            assert reply.startswith(b'HTTP/1.1 200') and b'<int>1</int>' in reply
+    finally:
+        for s in socks:
+            s.close()
+
+
+@pytest.mark.parametrize(('port_arg', 'service'), [('rpc_port', 'XML-RPC'),
+                                                   ('state_port', 'state push'),
+                                                   ('cmd_port', 'text')])
+def test_binding_an_occupied_port_names_the_service_host_and_port(port_arg, service):
+    taken = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    taken.bind(('127.0.0.1', 0))
+    taken.listen(1)
+    port = taken.getsockname()[1]
+    ports = {'rpc_port': 0, 'state_port': 0, 'cmd_port': 0, port_arg: port}
+    arm = KinematicArm()
+    emu = Fr5Emulator(Fr5Controller(arm), arm, **ports)
+    try:
+        with pytest.raises(OSError) as exc:
+            emu.start()
+        text = str(exc.value)
+        assert f'127.0.0.1:{port}' in text and service in text, text
+        assert exc.value.errno == errno.EADDRINUSE
+        assert not emu._started
+    finally:
+        emu.stop()
+        taken.close()
