@@ -133,11 +133,26 @@ class BagPlayerNode(Node):
         msg.clock.sec, msg.clock.nanosec = divmod(t_ns, 1_000_000_000)
         self._clock_pub.publish(msg)
 
+    def _start_ns(self, reader: BagReader) -> int | None:
+        """Bag time playback starts at: the first readable message's log time plus
+        ``start_offset_s`` (``None``: no readable message). Not the chunk headers' start time:
+        it is outside their CRC, and a damaged one left valid messages out."""
+        first = reader.messages()
+        try:
+            m = next(first, None)
+        finally:
+            first.close()
+        return None if m is None else m.log_time_ns + round(self.params.start_offset_s * 1e9)
+
     def _play_once(self, log: Callable[[str], None]) -> bool:
         p = self.params
         reader = BagReader(p.bag)
-        start = reader.start_time_ns + round(p.start_offset_s * 1e9)
-        messages = reader.messages(self.only, start_ns=start)
+        start = self._start_ns(reader)
+        if start is None:
+            self._warn_damage(reader.report)
+            return True
+        # Without an offset nothing is left out by time: the player plays what bag_info counts.
+        messages = reader.messages(self.only, start_ns=start if p.start_offset_s else None)
         t0 = time.monotonic_ns()
         for due in schedule(messages, start_ns=start, rate=p.rate,
                             clock_rate_hz=p.clock_rate_hz if p.clock else None):
@@ -150,14 +165,19 @@ class BagPlayerNode(Node):
                 self._publish_clock(due.bag_time_ns)
             else:
                 self._publish(due.message)
-        report = self.last_report = reader.report
+        report = reader.report
         log(f'played {report.messages} messages ({self.published} published in all) in '
             f'{(time.monotonic_ns() - t0) / 1e9:.2f} s')
+        self._warn_damage(report)
+        return True
+
+    def _warn_damage(self, report: ReadReport) -> None:
+        """What the pass skipped, once per pass."""
+        self.last_report = report
         if not report.intact:
             skipped = (f'skipped {report.corrupt_chunks} damaged chunk(s)'
                        if report.corrupt_chunks else 'read as far as it is valid')
-            self.get_logger().warn(f'{p.bag}: {skipped}: {report.error}')
-        return True
+            self.get_logger().warn(f'{self.params.bag}: {skipped}: {report.error}')
 
     def _nothing_played(self) -> str:
         """Why the pass just played published no message."""

@@ -212,3 +212,32 @@ def test_the_player_plays_what_is_valid_and_says_what_it_skipped(in_process, spi
     assert sorted(int(d[:4]) for d in got) == [k for k in range(N) if k // 20 not in (1, 4)]
     err = capfd.readouterr().err
     assert 'skipped 2 damaged chunk' in err, err
+
+
+def test_the_player_plays_what_info_counts_when_a_chunk_header_time_is_damaged(
+        in_process, spin, tmp_path) -> None:
+    """Chunk header times are outside the CRC. Bit 62 of the first chunk's start puts it after
+    its end: the reader reads that chunk first and info counts all N, but the player took its
+    start from the chunk headers (the second chunk's) and left the first 20 out."""
+    bag = write_bag(tmp_path / 'hdr')
+    path = mcap_of(bag)
+    g = McapScan(path).groups[0]
+    head = g.offset - (8 + 8 + 8 + 4 + 4 + len(g.compression) + 8)   # the chunk record body
+    data = bytearray(path.read_bytes())
+    data[head + 62 // 8] ^= 1 << (62 % 8)
+    path.write_bytes(bytes(data))
+    assert bag_info(bag)['message_count'] == N
+    got: list[str] = []
+
+    def factory():
+        return BagPlayerNode(parameter_overrides=[
+            Parameter('bag', value=str(bag)), Parameter('rate', value=0.0),
+            Parameter('wait_for_subscribers', value=2)])
+
+    node, probe, ex = in_process(factory)
+    for t in TOPICS:
+        probe.create_subscription(String, t, lambda m: got.append(m.data), 200)
+    with pytest.raises(SystemExit) as done:
+        spin(ex, lambda: False, 20.0)
+    assert done.value.code == 0
+    assert node.published == N                                  # was 100
