@@ -1,5 +1,5 @@
-"""Fixtures of the bridge's tests: a port that speaks another protocol, and the node's log lines
-with their levels."""
+"""Fixtures of the bridge's tests: a port that speaks another protocol, and log lines with their
+levels (the node's, or a stand-in logger's for the pure parts)."""
 
 from __future__ import annotations
 
@@ -72,7 +72,7 @@ class RecordingLogger:
     and rclpy keys a call site's severity and throttle by its line.) ``throttle_duration_sec``
     and the other filters are ignored: every call is kept."""
 
-    def __init__(self, real) -> None:
+    def __init__(self, real=None) -> None:
         self.real = real
         self.lines: list[tuple[str, str]] = []
         self._lock = threading.Lock()
@@ -100,6 +100,8 @@ class RecordingLogger:
         return self._keep('fatal', text)
 
     def __getattr__(self, name: str):
+        if self.real is None:
+            raise AttributeError(name)
         return getattr(self.real, name)
 
     def having(self, word: str) -> list[tuple[str, str]]:
@@ -117,3 +119,9 @@ def node_log(monkeypatch) -> RecordingLogger:
     rec = RecordingLogger(rclpy.logging.get_logger('fr5_bridge'))
     monkeypatch.setattr(Fr5BridgeNode, 'get_logger', lambda self: rec)
     return rec
+
+
+@pytest.fixture
+def log_lines() -> RecordingLogger:
+    """A logger for the pure parts (StateLink, the session runner) that keeps each line."""
+    return RecordingLogger()

@@ -80,22 +80,6 @@ def test_bad_parameter_exits_2_naming_it() -> None:
 
 
 # ================================================================== the state link's log
-class Lines:
-    """A log (info/warn/error) that keeps ``(level, text)``."""
-
-    def __init__(self) -> None:
-        self.lines: list[tuple[str, str]] = []
-
-    def info(self, text: str) -> None:
-        self.lines.append(('info', text))
-
-    def warn(self, text: str) -> None:
-        self.lines.append(('warn', text))
-
-    def error(self, text: str) -> None:
-        self.lines.append(('error', text))
-
-
 def _wait(cond, timeout_s: float) -> bool:
     end = time.monotonic() + timeout_s
     while time.monotonic() < end and not cond():
@@ -103,10 +87,11 @@ def _wait(cond, timeout_s: float) -> bool:
     return cond()
 
 
-def test_state_link_refused_is_one_warning_then_reminders_with_time_and_attempts() -> None:
+def test_state_link_refused_is_one_warning_then_reminders_with_time_and_attempts(
+        log_lines) -> None:
     from fr5_bridge.client import StateLink
 
-    log = Lines()
+    log = log_lines
     link = StateLink('127.0.0.1', 1, lambda s, t: None, backoff_min_s=0.01, backoff_max_s=0.02,
                      log=log, reminder_s=0.3)
     link.start()
@@ -120,10 +105,10 @@ def test_state_link_refused_is_one_warning_then_reminders_with_time_and_attempts
     assert re.search(r'still failing after [\d.]+ s, \d+ attempts', log.lines[1][1]), log.lines
 
 
-def test_state_link_loss_is_a_warning_and_its_recovery_info(emu) -> None:
+def test_state_link_loss_is_a_warning_and_its_recovery_info(emu, log_lines) -> None:
     from fr5_bridge.client import StateLink
 
-    log = Lines()
+    log = log_lines
     link = StateLink('127.0.0.1', emu.state_port, lambda s, t: None, stall_reconnect_s=0.2,
                      log=log)
     link.start()
@@ -147,11 +132,11 @@ def test_state_link_loss_is_a_warning_and_its_recovery_info(emu) -> None:
     (b'HTTP/1.1 400 Bad Request\r\n\r\n' * 4, 200, 'HTTP/1.1 400'),   # keeps talking
 ])
 def test_state_link_on_a_port_of_another_protocol_warns_once_with_what_it_sent(
-        talker, payload: bytes, repeat: int, seen: str) -> None:
+        talker, log_lines, payload: bytes, repeat: int, seen: str) -> None:
     from fr5_bridge.client import StateLink
 
     other = talker(payload, repeat=repeat, gap_s=0.01)
-    log = Lines()
+    log = log_lines
     link = StateLink('127.0.0.1', other.port, lambda s, t: None, stall_reconnect_s=0.3,
                      backoff_min_s=0.01, backoff_max_s=0.05, log=log)
     link.start()

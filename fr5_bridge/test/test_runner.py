@@ -28,23 +28,9 @@ class Port:
         return ['x']
 
 
-class Log:
-    def __init__(self) -> None:
-        self.lines: list[tuple[str, str]] = []
-
-    def info(self, text: str) -> None:
-        self.lines.append(('info', text))
-
-    def warn(self, text: str) -> None:
-        self.lines.append(('warn', text))
-
-    def error(self, text: str) -> None:
-        self.lines.append(('error', text))
-
-
-def _runner():
+def _runner(log):
     clock = [0]
-    port, log = Port(), Log()
+    port = Port()
     r = SessionRunner(BridgeSession(SessionConfig(), ServoLimits()), port, 0.008, log,
                       clock_ns=lambda: clock[0], sleep=lambda s: None)
     return r, port, log, clock
@@ -57,8 +43,8 @@ def _period(r, clock, **frame) -> None:
     r.tick(clock[0])
 
 
-def test_activation_then_servo_then_a_timeout_stops_and_retries() -> None:
-    r, port, log, clock = _runner()
+def test_activation_then_servo_then_a_timeout_stops_and_retries(log_lines) -> None:
+    r, port, log, clock = _runner(log_lines)
     r.on_link(LinkEvent(0, True))
     _period(r, clock)
     assert port.calls[0] == 'GetControllerIP' and port.calls[-2:] == ['FT_SetZero'] * 2
@@ -79,8 +65,8 @@ def test_activation_then_servo_then_a_timeout_stops_and_retries() -> None:
     assert 'GetControllerIP' in port.calls[3:] and r.session.activated
 
 
-def test_a_refused_servo_call_is_a_restart_alarm_and_enable_is_refused() -> None:
-    r, port, log, clock = _runner()
+def test_a_refused_servo_call_is_a_restart_alarm_and_enable_is_refused(log_lines) -> None:
+    r, port, log, clock = _runner(log_lines)
     r.on_link(LinkEvent(0, True))
     for _ in range(3):
         _period(r, clock)
@@ -96,8 +82,8 @@ def test_a_refused_servo_call_is_a_restart_alarm_and_enable_is_refused() -> None
     assert ok and r.session.activated and r.session.held == ''
 
 
-def test_stop_failures_are_logged_once_a_second() -> None:
-    r, port, log, clock = _runner()
+def test_stop_failures_are_logged_once_a_second(log_lines) -> None:
+    r, port, log, clock = _runner(log_lines)
     port.fail['ServoMoveEnd'] = RpcCallError('ServoMoveEnd', 14)
     for _ in range(5):
         assert not r._send_stop()
@@ -111,13 +97,13 @@ def _activation_lines(log) -> list[tuple[str, str]]:
     return [(level, text) for level, text in log.lines if 'activation' in text]
 
 
-def test_a_refused_activation_is_a_warning_with_a_reminder_then_recovery_is_info() -> None:
+def test_a_refused_activation_is_a_warning_with_a_reminder_then_recovery_is_info(log_lines) -> None:
     """A wrong rpc_port (or the controller software not up): the activation is retried with
     back-off; the log gets one warning, then a reminder about every REMINDER_S that says for how
     long and how many attempts, and one INFO line when it succeeds."""
     import re
 
-    r, port, log, clock = _runner()
+    r, port, log, clock = _runner(log_lines)
     r.on_link(LinkEvent(0, True))
     port.fail['GetControllerIP'] = RpcLinkError('GetControllerIP', 'ConnectionRefusedError: '
                                                 '[Errno 111] Connection refused', refused=True)
@@ -141,10 +127,10 @@ def test_a_refused_activation_is_a_warning_with_a_reminder_then_recovery_is_info
     assert up and re.search(r'after \d+ s.*\d+ failed attempts', up[0]), up
 
 
-def test_an_activation_the_controller_refuses_is_an_error_once_per_change() -> None:
+def test_an_activation_the_controller_refuses_is_an_error_once_per_change(log_lines) -> None:
     """The controller answers, with an error code: the robot is reachable but unusable, an
     ERROR; repeated, it is not logged again until it changes."""
-    r, port, log, clock = _runner()
+    r, port, log, clock = _runner(log_lines)
     port.fail['RobotEnable'] = RpcCallError('RobotEnable', 14)
     for _ in range(int(10_000 / 8)):
         _period(r, clock)
