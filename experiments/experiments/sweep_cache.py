@@ -9,13 +9,15 @@ not hold, and a ``sweep`` over seeds that are all in the file runs nothing and o
 
 A record counts only under the **fingerprint** it was made with: a SHA-256 over every file that
 decides an episode's outcome (the shipped configuration, the U-Net model and the source of the
-packages the lockstep runner steps; tests and prose left out). Change any of them and the old
-records are ignored (and reported), never mixed with new ones. A torn last line (the process
-killed mid-write) is skipped and counted.
+packages the lockstep runner steps; tests and prose left out, and of the Python source only its
+syntax tree without docstrings, so a comment, a docstring or a rewrap does not count). Change any
+of them and the old records are ignored (and reported), never mixed with new ones. A torn last
+line (the process killed mid-write) is skipped and counted.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 import os
@@ -54,9 +56,22 @@ def fingerprint(root: Path = ROOT, paths: Iterable[str] = FINGERPRINT_PATHS) -> 
                 if p.suffix in _SKIP_SUFFIXES:
                     continue
                 h.update(str(p.relative_to(root)).encode() + b'\0')
-                h.update(p.read_bytes())
+                h.update(_code_of(p) if p.suffix == '.py' else p.read_bytes())
                 h.update(b'\0')
     return h.hexdigest()[:16]
+
+
+def _code_of(path: Path) -> bytes:
+    """What a Python file does: its syntax tree without docstrings (comments, layout and
+    docstrings change nothing an episode does)."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if (body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):
+                node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
 
 
 def episode_key(seed: int, pose_name: str, condition: str, duration_s: float) -> str:

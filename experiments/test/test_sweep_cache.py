@@ -40,6 +40,11 @@ def test_the_fingerprint_follows_every_file_but_tests_and_prose(tmp_path):
     (pkg / 'README.md').write_text('prose')
     (pkg / 'test' / 'test_a.py').write_text('def test(): pass\n')
     assert fingerprint(tmp_path, ['pkg']) == fp
+    (pkg / 'a.py').write_text('"""What a does."""\n\nx = 1   # one\n')
+    assert fingerprint(tmp_path, ['pkg']) == fp            # a docstring, a comment
+    (pkg / 'a.py').write_text('x = 2\n')
+    assert fingerprint(tmp_path, ['pkg']) != fp
+    (pkg / 'a.py').write_text('x = 1\n')
     (pkg / 'm.yaml').write_text('k: 2\n')
     assert fingerprint(tmp_path, ['pkg']) != fp
     with pytest.raises(FileNotFoundError, match='missing'):

@@ -42,10 +42,11 @@ Assumptions where the reference is silent (all deliberate, see the tests):
   caps (20 mm/s, 15 deg/s on its 185 mm probe), 30 times below the limit; and from rest one 8 ms
   step may reach 24 deg/s, more than the bridge's default caps (10 mm/s, 5 deg/s) need of any joint
   near home (6.5 deg/s for one axis, 9 with all six at once; at most 15 within 20 deg of home), so
-  a bridge that resumes unramped after a stall passes, while a jump from rest to an eighth of the
-  speed limit is refused. (At the hard caps one axis needs 19 deg/s at home, up to 25 within 20 deg
-  of it.) The gap (0.1 s) keeps commands that arrive late (jitter, a busy client) one stream: the
-  bridge itself stops servoing after 50 ms without a command. Commands that arrive faster than
+  a bridge that resumes unramped after a stall passes, while a jump from rest to more than 24 deg/s
+  in one 8 ms step (about 13 % of the speed limit) is refused. (At the hard caps one axis needs
+  19 deg/s at home, up to 25 within 20 deg of it: an unramped resume there would be refused.)
+  The gap (0.1 s) keeps commands that arrive late (jitter, a busy client) one stream: the bridge
+  itself stops servoing after 50 ms without a command. Commands that arrive faster than
   their cmdT (a burst) each pass these checks, but their segments would pile up: a segment that
   starts behind the last target is stretched so that no joint exceeds its speed limit and the TCP
   moves at most MAX_TCP_SPEED_MM_S along the segment's chord (the arm lags; nothing is refused).
