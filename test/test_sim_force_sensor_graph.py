@@ -78,13 +78,15 @@ def test_the_sensor_path_holds_at_1khz_and_an_unplugged_sensor_is_a_retreat_unti
         d.create_subscription(SimTruth, 'sim/truth', lambda m: truth.append(m) or
                               truth.__delitem__(slice(0, -10)), qos.state_stream())
         bench.wait_ready(timeout_s=90.0)
-        bench.sleep(4.0)
         # The rate at the source (the driver's own count; a Python subscriber in this loaded
         # test process may not keep up with 1 kHz, best effort drops what it cannot take),
-        # over the status periods after publishing began.
-        since = [p for p in published if p[2] > 0]
-        (t_a, w_a, n_a), (t_b, w_b, n_b) = since[1], since[-1]
-        assert t_b - t_a > 1.5e9, since                    # at least three status periods
+        # over at least three status periods after publishing began. Counted only once this
+        # process receives sim/truth too, which can match seconds after ft/status.
+        def since() -> list[tuple[int, int, int]]:
+            return [p for p in published if p[2] > 0]
+        wait_for(bench, lambda: len(since()) >= 2 and since()[-1][0] - since()[1][0] > 1.5e9,
+                 30.0, 'three ft/status periods of published wrenches, with sim/truth')
+        (t_a, w_a, n_a), (t_b, w_b, n_b) = since()[1], since()[-1]
         # The sensor runs on the world's clock: its rate in world time is the sensor's; in wall
         # time it is that times the world's real-time factor.
         rate_hz = (n_b - n_a) / ((w_b - w_a) / 1e9)

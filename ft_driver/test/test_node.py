@@ -107,12 +107,14 @@ def test_tared_wrench_in_the_probe_frame_pressing_plus_z_at_the_sensor_rate(
     f = got['wrench'][-1].wrench.force
     assert (f.x, f.y, f.z) == pytest.approx((1.0, -2.0, 0.0), abs=0.15)
     # The rate: published from the reader thread at the sensor's rate (loose bound, 2 busy
-    # cores); the in-process probe's single-threaded executor may drop some (best effort).
+    # cores). The in-process probe's single-threaded executor may drop some (best effort), the
+    # more the busier the machine (a CI run beside a full-load job got 138 of ~1000 a second):
+    # it must go on receiving, without a rate of its own.
     t0, p0, r0 = time.monotonic(), node.published, len(got['wrench'])
     spin(ex, lambda: False, 2.0)
     dt = time.monotonic() - t0
     assert (node.published - p0) / dt > 500.0
-    assert (len(got['wrench']) - r0) / dt > 200.0
+    assert spin(ex, lambda: len(got['wrench']) - r0 > 400, 5.0), len(got['wrench']) - r0
     stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in got['wrench']]
     assert all(b > a for a, b in zip(stamps, stamps[1:], strict=False))
     now = node.get_clock().now().nanoseconds
@@ -229,7 +231,9 @@ def test_wire_faults_are_counted_and_dropped_and_streaming_goes_on(in_process, s
         return int(s['crc_errors']) + int(s['bad_length']) + int(s['unknown_command']) \
             + int(s['bad_device']) > 10 and int(s['discarded_bytes']) > 300
     assert spin(ex, counted, 10.0)
-    assert len(got['wrench']) > n + 200
+    # Streaming goes on through the faults (received, not a rate: the probe's share of a busy
+    # machine decides how many arrive by the time the counts are in).
+    assert spin(ex, lambda: len(got['wrench']) > n + 200, 10.0), len(got['wrench']) - n
     assert node.link.state == 'connected' and node.link.disconnects == 0
     # No corrupted value got through: the emulated probe is in the air.
     assert all(math.isfinite(m.wrench.force.z) and abs(m.wrench.force.z) < 0.3
