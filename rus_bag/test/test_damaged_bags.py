@@ -190,10 +190,9 @@ def test_the_player_exits_1_when_it_played_nothing(tmp_path, loop) -> None:
     assert 'played nothing' in log and '6 damaged chunk' in log, log
 
 
-def test_the_player_plays_what_is_valid_and_says_what_it_skipped(in_process, spin, tmp_path,
-                                                                  capfd) -> None:
-    bag = write_bag(tmp_path / 'partly')
-    damage_chunks(bag, [1, 4])
+def play_in_process(in_process, spin, bag: Path):
+    """Play ``bag`` at full speed through an in-process player to a probe subscribed to every
+    topic; the player must end with exit 0. -> (player node, received payloads, executor)."""
     got: list[str] = []
 
     def factory():
@@ -207,6 +206,14 @@ def test_the_player_plays_what_is_valid_and_says_what_it_skipped(in_process, spi
     with pytest.raises(SystemExit) as done:
         spin(ex, lambda: False, 20.0)
     assert done.value.code == 0
+    return node, got, ex
+
+
+def test_the_player_plays_what_is_valid_and_says_what_it_skipped(in_process, spin, tmp_path,
+                                                                  capfd) -> None:
+    bag = write_bag(tmp_path / 'partly')
+    damage_chunks(bag, [1, 4])
+    node, got, ex = play_in_process(in_process, spin, bag)
     spin(ex, lambda: len(got) == N - 40, 2.0)
     assert node.published == N - 40
     assert sorted(int(d[:4]) for d in got) == [k for k in range(N) if k // 20 not in (1, 4)]
@@ -227,17 +234,5 @@ def test_the_player_plays_what_info_counts_when_a_chunk_header_time_is_damaged(
     data[head + 62 // 8] ^= 1 << (62 % 8)
     path.write_bytes(bytes(data))
     assert bag_info(bag)['message_count'] == N
-    got: list[str] = []
-
-    def factory():
-        return BagPlayerNode(parameter_overrides=[
-            Parameter('bag', value=str(bag)), Parameter('rate', value=0.0),
-            Parameter('wait_for_subscribers', value=2)])
-
-    node, probe, ex = in_process(factory)
-    for t in TOPICS:
-        probe.create_subscription(String, t, lambda m: got.append(m.data), 200)
-    with pytest.raises(SystemExit) as done:
-        spin(ex, lambda: False, 20.0)
-    assert done.value.code == 0
+    node, got, ex = play_in_process(in_process, spin, bag)
     assert node.published == N                                  # was 100
