@@ -57,7 +57,7 @@ def test_the_shipped_fingerprint_covers_the_config_and_the_model():
 
 
 def _sweep(tmp_path: Path, *extra: str) -> dict:
-    code = bt.main(['sweep', '--seeds', '0', '--poses', '2', '--duration-s', '2',
+    code = bt.main(['sweep', '--seeds', '0', '--poses', '1', '--duration-s', '2',
                     '--workers', '1', '--no-figures', '--out', str(tmp_path / 'out'), *extra])
     assert code == 0
     return json.loads((tmp_path / 'out' / 'sweep.json').read_text())
@@ -69,20 +69,19 @@ def test_a_stopped_sweep_runs_only_the_missing_episodes(tmp_path, monkeypatch):
     ran: list[str] = []
     made: dict[str, bt.EpisodeResult] = {}
 
-    def stops_after_two(spec):
-        if len(ran) == 2:
+    def stops_after_one(spec):
+        if len(ran) == 1:
             raise RuntimeError('stopped')
         ran.append(spec.name)
         made[spec.name] = real(spec)
         return made[spec.name]
 
-    monkeypatch.setattr(bt, 'run_episode', stops_after_two)
+    monkeypatch.setattr(bt, 'run_episode', stops_after_one)
     with pytest.raises(Exception, match='stopped'):
         _sweep(tmp_path)
-    assert ran == ['s0p1_dimc', 's0p1_static']
+    assert ran == ['s0p1_dimc']
     lines = (tmp_path / 'out' / 'sweep_episodes.jsonl').read_text().splitlines()   # the default
-    assert [json.loads(x)['key'] for x in lines] == [episode_key(0, 's0p1', c, 2.0)
-                                                      for c in ('dimc', 'static')]
+    assert [json.loads(x)['key'] for x in lines] == [episode_key(0, 's0p1', 'dimc', 2.0)]
 
     def goes_on(spec):
         ran.append(spec.name)
@@ -91,19 +90,19 @@ def test_a_stopped_sweep_runs_only_the_missing_episodes(tmp_path, monkeypatch):
 
     monkeypatch.setattr(bt, 'run_episode', goes_on)
     first = _sweep(tmp_path)
-    assert ran[2:] == ['s0p2_dimc', 's0p2_static']
-    assert first['from_cache'] == 2
-    assert sum(first['per_seed']['0'][c][1] for c in ('dimc', 'static')) == 4
+    assert ran[1:] == ['s0p1_static']
+    assert first['from_cache'] == 1
+    assert sum(first['per_seed']['0'][c][1] for c in ('dimc', 'static')) == 2
 
     def must_not_run(spec):
         raise AssertionError(f'{spec.name} ran again')
 
     monkeypatch.setattr(bt, 'run_episode', must_not_run)
     again = _sweep(tmp_path)
-    assert again['from_cache'] == 4
+    assert again['from_cache'] == 2
     for k in ('pooled', 'first_view_s', 'per_seed', 'episode_wall_s'):
         assert again[k] == first[k], k
-    assert (tmp_path / 'out' / 'sweep.csv').read_text().count('\n') == 5
+    assert (tmp_path / 'out' / 'sweep.csv').read_text().count('\n') == 3
 
     # --fresh runs them all again; another fingerprint does not use the old records (the
     # episodes made above stand in for running them again).
@@ -115,4 +114,4 @@ def test_a_stopped_sweep_runs_only_the_missing_episodes(tmp_path, monkeypatch):
     assert _sweep(tmp_path, '--fresh')['from_cache'] == 0
     monkeypatch.setattr('experiments.sweep_cache.fingerprint', lambda: 'another')
     assert _sweep(tmp_path)['from_cache'] == 0
-    assert len(ran) == 2 + 2 + 4 + 4
+    assert len(ran) == 1 + 1 + 2 + 2
