@@ -3,9 +3,13 @@ runs on one machine never see each other's nodes. Shared fixtures for rclpy test
 
 from __future__ import annotations
 
+import importlib.machinery
+import importlib.util
 import os
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -98,3 +102,21 @@ def pytest_terminal_summary(terminalreporter) -> None:
         terminalreporter.section('skips that name no missing hardware (each fails the run)')
         for line in _bad_skips:
             terminalreporter.write_line(line)
+
+
+@pytest.fixture(scope='module')
+def run_nodes_script() -> Iterator[Any]:
+    """scripts/run_nodes loaded as a module (its registry, command lines, DDS environment), for
+    tests that check what it would start without starting anything."""
+    mp = pytest.MonkeyPatch()
+    # VIRTUAL_ENV set: the script's re-exec under the project's venv is skipped.
+    mp.setenv('VIRTUAL_ENV', str(Path(__file__).resolve().parent / '.venv'))
+    try:
+        path = Path(__file__).resolve().parent / 'scripts' / 'run_nodes'
+        loader = importlib.machinery.SourceFileLoader('run_nodes_under_test', str(path))
+        spec = importlib.util.spec_from_loader(loader.name, loader)
+        module = importlib.util.module_from_spec(spec)
+        loader.exec_module(module)
+        yield module
+    finally:
+        mp.undo()

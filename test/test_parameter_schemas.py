@@ -24,8 +24,6 @@ from __future__ import annotations
 import ast
 import dataclasses
 import importlib
-import importlib.machinery
-import importlib.util
 import math
 import re
 import socket
@@ -619,19 +617,8 @@ def test_the_bridge_code_opens_sockets_only_through_its_two_clients() -> None:
     assert all(ast.unparse(c.args[0]) == 'self.host' for c in calls)
 
 
-def _load_run_nodes(monkeypatch) -> Any:
-    # VIRTUAL_ENV set: the script's re-exec under the project's venv is skipped.
-    monkeypatch.setenv('VIRTUAL_ENV', str(ROOT / '.venv'))
-    loader = importlib.machinery.SourceFileLoader('run_nodes_under_test',
-                                                  str(ROOT / 'scripts' / 'run_nodes'))
-    spec = importlib.util.spec_from_loader(loader.name, loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
-    return module
-
-
-def test_simulated_stacks_run_localhost_only_dds(monkeypatch) -> None:
-    run_nodes = _load_run_nodes(monkeypatch)
+def test_simulated_stacks_run_localhost_only_dds(run_nodes_script) -> None:
+    run_nodes = run_nodes_script
     registry = run_nodes.load_registry(CONFIG)
     sim = [name for name, stack in registry['stacks'].items()
            if any(registry['nodes'][n]['package'] in ('sim_phantom', 'fr5_emulator')

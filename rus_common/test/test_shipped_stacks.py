@@ -9,9 +9,7 @@ imported: rus_common's tests import no package above it. The factory's own
 from __future__ import annotations
 
 import ast
-import importlib.machinery
 import importlib.metadata
-import importlib.util
 from pathlib import Path
 from typing import Any
 
@@ -24,19 +22,8 @@ CONFIG = ROOT / 'config'
 
 
 @pytest.fixture(scope='module')
-def run_nodes() -> Any:
-    mp = pytest.MonkeyPatch()
-    # VIRTUAL_ENV set: the script's re-exec under the project's venv is skipped.
-    mp.setenv('VIRTUAL_ENV', str(ROOT / '.venv'))
-    try:
-        loader = importlib.machinery.SourceFileLoader('run_nodes_stack_check',
-                                                      str(ROOT / 'scripts' / 'run_nodes'))
-        spec = importlib.util.spec_from_loader(loader.name, loader)
-        module = importlib.util.module_from_spec(spec)
-        loader.exec_module(module)
-        yield module
-    finally:
-        mp.undo()
+def run_nodes(run_nodes_script) -> Any:
+    return run_nodes_script
 
 
 def _registry(run_nodes: Any) -> dict:
